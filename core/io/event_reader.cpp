@@ -1,0 +1,200 @@
+#include "core/io/event_reader.hpp"
+
+#include <array>
+#include <cstring>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "core/io/byte_source.hpp"
+#include "core/io/readers.hpp"
+
+namespace noctua::io {
+namespace {
+
+struct FormatEntry {
+  Format format;
+  std::string_view name;
+};
+constexpr std::array kFormats{
+    FormatEntry{Format::kText, "text"},         FormatEntry{Format::kAedat2, "aedat2"},
+    FormatEntry{Format::kAedat4, "aedat4"},     FormatEntry{Format::kHdf5Dsec, "h5"},
+    FormatEntry{Format::kHdf5Mvsec, "h5-mvsec"}, FormatEntry{Format::kEvt2, "evt2"},
+    FormatEntry{Format::kEvt3, "evt3"},         FormatEntry{Format::kDat, "dat"},
+    FormatEntry{Format::kNpy, "npy"},
+};
+
+bool StartsWith(const std::vector<std::byte>& bytes, std::string_view prefix, std::size_t at = 0) {
+  return bytes.size() >= at + prefix.size() &&
+         std::memcmp(bytes.data() + at, prefix.data(), prefix.size()) == 0;
+}
+
+/// True when line holds four numbers, as a "t x y p" text line does.
+bool LooksLikeTextEvent(std::string_view line) {
+  std::istringstream in{std::string(line)};
+  double t = 0;
+  double x = 0;
+  double y = 0;
+  double p = 0;
+  std::string rest;
+  return static_cast<bool>(in >> t >> x >> y >> p) && !(in >> rest);
+}
+
+}  // namespace
+
+std::string_view FormatName(Format format) {
+  for (const auto& entry : kFormats) {
+    if (entry.format == format) return entry.name;
+  }
+  return "unknown";
+}
+
+Format ParseFormat(std::string_view name) {
+  std::string known;
+  for (const auto& entry : kFormats) {
+    if (entry.name == name) return entry.format;
+    known += (known.empty() ? "" : ", ") + std::string(entry.name);
+  }
+  if (name == "txt") return Format::kText;
+  if (name == "hdf5") return Format::kHdf5Dsec;
+  throw Error("unknown event format '" + std::string(name) + "' (expected one of: " + known +
+              ")");
+}
+
+Resolution EventReader::ResolveResolution(const std::filesystem::path& path,
+                                          std::optional<Resolution> from_file,
+                                          const ReaderOptions& options,
+                                          std::optional<Resolution> fallback) {
+  if (from_file && from_file->valid()) {
+    if (options.resolution && *options.resolution != *from_file) {
+      throw FormatError(path.string() + ": the file says the sensor is " +
+                        from_file->ToString() + " but " + options.resolution->ToString() +
+                        " was requested");
+    }
+    return *from_file;
+  }
+  if (options.resolution) {
+    if (!options.resolution->valid()) {
+      throw FormatError(path.string() + ": invalid sensor size " + options.resolution->ToString());
+    }
+    return *options.resolution;
+  }
+  if (fallback) return *fallback;
+  throw FormatError(path.string() +
+                    ": the file does not carry the sensor size; give it (e.g. --sensor 640x480)");
+}
+
+void EventReader::CheckOnSensor(const Event& e, std::string_view where) const {
+  if (!resolution_.Contains(e)) {
+    throw FormatError(path_.string() + ": " + std::string(where) + ": event at (" +
+                      std::to_string(e.x) + ", " + std::to_string(e.y) +
+                      ") lies outside the " + resolution_.ToString() +
+                      " sensor (corrupt file, or give the right size with --sensor WxH)");
+  }
+}
+
+Format DetectFormat(const std::filesystem::path& path) {
+  const std::vector<std::byte> head = ReadPrefix(path, 4096);
+  if (head.empty()) throw FormatError(path.string() + ": empty file, expected an event file");
+  if (StartsWith(head, "#!AER-DAT4")) return Format::kAedat4;
+  if (StartsWith(head, "#!AER-DAT2")) return Format::kAedat2;
+  if (StartsWith(head, "#!AER-DAT")) {
+    throw FormatError(path.string() + ": unsupported AEDAT version (noctua reads AEDAT 2.0 and 4.0)");
+  }
+  if (StartsWith(head, "\x93NUMPY")) return Format::kNpy;
+  for (std::size_t at : {0u, 512u, 1024u, 2048u}) {
+    if (StartsWith(head, "\x89HDF\r\n\x1a\n", at)) return detail::DetectHdf5Layout(path);
+  }
+  const std::string text(reinterpret_cast<const char*>(head.data()), head.size());
+  if (text[0] == '%') {
+    std::istringstream lines(text);
+    std::string line;
+    while (std::getline(lines, line) && !line.empty() && line[0] == '%') {
+      if (line.rfind("% evt 2.0", 0) == 0 || line.find("format EVT2") != std::string::npos) {
+        return Format::kEvt2;
+      }
+      if (line.rfind("% evt 3.0", 0) == 0 || line.find("format EVT3") != std::string::npos) {
+        return Format::kEvt3;
+      }
+      if (line.rfind("% Data file containing", 0) == 0 || line.rfind("% Version", 0) == 0) {
+        return Format::kDat;
+      }
+    }
+    if (path.extension() == ".dat") return Format::kDat;
+    throw FormatError(path.string() +
+                      ": a '%' header without an 'evt 2.0', 'evt 3.0' or '.dat' marker; give the "
+                      "format with --format");
+  }
+  std::istringstream lines(text);
+  std::string line;
+  int checked = 0;
+  while (std::getline(lines, line) && checked < 3) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    if (!LooksLikeTextEvent(line)) break;
+    ++checked;
+  }
+  if (checked > 0) return Format::kText;
+  throw FormatError(path.string() +
+                    ": unknown event-file format (expected text 't x y p', AEDAT 2.0/4.0, HDF5, "
+                    "EVT 2.0/3.0 .raw, .dat or .npy)");
+}
+
+std::unique_ptr<EventReader> OpenEvents(const std::filesystem::path& path,
+                                        const ReaderOptions& options) {
+  const Format format = options.format ? *options.format : DetectFormat(path);
+  switch (format) {
+    case Format::kText:
+      return detail::OpenText(path, options);
+    case Format::kAedat2:
+      return detail::OpenAedat2(path, options);
+    case Format::kAedat4:
+      return detail::OpenAedat4(path, options);
+    case Format::kHdf5Dsec:
+    case Format::kHdf5Mvsec:
+      return detail::OpenHdf5(path, options);
+    case Format::kEvt2:
+    case Format::kEvt3:
+      return detail::OpenEvt(path, format, options);
+    case Format::kDat:
+      return detail::OpenDat(path, options);
+    case Format::kNpy:
+      return detail::OpenNpy(path, options);
+  }
+  throw FormatError(path.string() + ": unknown format");
+}
+
+std::vector<Event> ReadAllEvents(const std::filesystem::path& path, const ReaderOptions& options,
+                                 Resolution* resolution) {
+  auto reader = OpenEvents(path, options);
+  std::vector<Event> events;
+  while (reader->Read(events, 1 << 16) > 0) {
+  }
+  if (resolution != nullptr) *resolution = reader->resolution();
+  return events;
+}
+
+std::unique_ptr<EventWriter> CreateEventWriter(const std::filesystem::path& path, Format format,
+                                               Resolution resolution) {
+  NOCTUA_THROW_UNLESS(resolution.valid(),
+                      path.string() << ": invalid sensor size " << resolution.ToString());
+  switch (format) {
+    case Format::kText:
+      return detail::CreateTextWriter(path, resolution);
+    case Format::kHdf5Dsec:
+      return detail::CreateHdf5Writer(path, resolution);
+    default:
+      throw Error(path.string() + ": noctua writes 'text' and 'h5' (DSEC layout), not '" +
+                  std::string(FormatName(format)) + "'");
+  }
+}
+
+namespace detail {
+std::filesystem::path TemporaryPathFor(const std::filesystem::path& path) {
+  std::filesystem::path tmp = path;
+  tmp += ".partial-" + std::to_string(::getpid());
+  return tmp;
+}
+}  // namespace detail
+
+}  // namespace noctua::io

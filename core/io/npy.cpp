@@ -1,0 +1,5 @@
+// PLACEHOLDER (being written this session)
+#include "core/io/readers.hpp"
+namespace noctua::io::detail {
+std::unique_ptr<EventReader> OpenNpy(const std::filesystem::path& p, const ReaderOptions&) { throw FormatError(p.string() + ": npy reader not built yet"); }
+}

@@ -1,0 +1,32 @@
+#pragma once
+/// Per-format factories behind OpenEvents and CreateEventWriter (internal to noctua_io).
+
+#include <filesystem>
+#include <memory>
+
+#include "core/io/event_reader.hpp"
+
+namespace noctua::io::detail {
+
+std::unique_ptr<EventReader> OpenText(const std::filesystem::path& path, const ReaderOptions& o);
+std::unique_ptr<EventReader> OpenAedat2(const std::filesystem::path& path, const ReaderOptions& o);
+std::unique_ptr<EventReader> OpenAedat4(const std::filesystem::path& path, const ReaderOptions& o);
+/// Opens either HDF5 layout; the reader's format() says which one the file has.
+std::unique_ptr<EventReader> OpenHdf5(const std::filesystem::path& path, const ReaderOptions& o);
+/// kHdf5Dsec or kHdf5Mvsec from the datasets present; throws FormatError for neither.
+Format DetectHdf5Layout(const std::filesystem::path& path);
+/// Opens EVT 2.0 or EVT 3.0 (format says which).
+std::unique_ptr<EventReader> OpenEvt(const std::filesystem::path& path, Format format,
+                                     const ReaderOptions& o);
+std::unique_ptr<EventReader> OpenDat(const std::filesystem::path& path, const ReaderOptions& o);
+std::unique_ptr<EventReader> OpenNpy(const std::filesystem::path& path, const ReaderOptions& o);
+
+std::unique_ptr<EventWriter> CreateTextWriter(const std::filesystem::path& path,
+                                              Resolution resolution);
+std::unique_ptr<EventWriter> CreateHdf5Writer(const std::filesystem::path& path,
+                                              Resolution resolution);
+
+/// The temporary sibling a writer fills before renaming it to path.
+std::filesystem::path TemporaryPathFor(const std::filesystem::path& path);
+
+}  // namespace noctua::io::detail

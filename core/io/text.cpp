@@ -1,0 +1,170 @@
+// Text events, one "t x y p" line each (the Event Camera Dataset format): t in seconds with any
+// number of decimals, rounded exactly to the nearest microsecond; p 1 = ON, 0 or -1 = OFF.
+
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+
+#include "core/io/byte_source.hpp"
+#include "core/io/readers.hpp"
+
+namespace noctua::io::detail {
+namespace {
+
+/// Parses seconds given as decimal digits into microseconds, rounding half up on the exact
+/// decimal value (no floating point: "13.595874999000001" is 13595875 us).
+const char* ParseSecondsToMicros(const char* p, const char* end, int64_t& us) {
+  int64_t whole = 0;
+  const char* start = p;
+  while (p < end && *p >= '0' && *p <= '9') {
+    if (whole > 9'000'000'000'000) return nullptr;  // beyond int64 microseconds
+    whole = whole * 10 + (*p - '0');
+    ++p;
+  }
+  int64_t frac = 0;
+  int digits = 0;
+  bool round_up = false;
+  if (p < end && *p == '.') {
+    ++p;
+    while (p < end && *p >= '0' && *p <= '9') {
+      if (digits < 6) {
+        frac = frac * 10 + (*p - '0');
+      } else if (digits == 6) {
+        round_up = *p >= '5';
+      }
+      ++digits;
+      ++p;
+    }
+  }
+  if (p == start || (p == start + 1 && *start == '.')) return nullptr;
+  for (int d = digits; d < 6; ++d) frac *= 10;
+  us = whole * 1'000'000 + frac + (round_up ? 1 : 0);
+  return p;
+}
+
+const char* SkipBlanks(const char* p, const char* end) {
+  while (p < end && (*p == ' ' || *p == '\t' || *p == ',')) ++p;
+  return p;
+}
+
+class TextReader final : public EventReader {
+ public:
+  TextReader(const std::filesystem::path& path, const ReaderOptions& options)
+      : EventReader(path, Format::kText,
+                    ResolveResolution(path, std::nullopt, options, kDavis240)),
+        src_(path) {}
+
+  std::size_t Read(std::vector<Event>& out, std::size_t max_events) override {
+    std::size_t n = 0;
+    while (n < max_events && src_.ReadLine(line_)) {
+      ++line_number_;
+      const char* p = SkipBlanks(line_.data(), line_.data() + line_.size());
+      const char* end = line_.data() + line_.size();
+      if (p == end || *p == '#') continue;
+      out.push_back(ParseLine(p, end));
+      ++n;
+    }
+    return n;
+  }
+
+ private:
+  [[noreturn]] void Fail(const std::string& what) const {
+    throw FormatError(path_.string() + ":" + std::to_string(line_number_) + ": " + what +
+                      " (expected 't x y p' with t in seconds, x and y in pixels, p 0 or 1)");
+  }
+
+  Event ParseLine(const char* p, const char* end) const {
+    Event e;
+    p = ParseSecondsToMicros(p, end, e.t);
+    if (p == nullptr) Fail("bad time '" + line_ + "'");
+    unsigned x = 0;
+    unsigned y = 0;
+    p = SkipBlanks(p, end);
+    auto r = std::from_chars(p, end, x);
+    if (r.ec != std::errc{} || x > 65535) Fail("bad x in '" + line_ + "'");
+    p = SkipBlanks(r.ptr, end);
+    r = std::from_chars(p, end, y);
+    if (r.ec != std::errc{} || y > 65535) Fail("bad y in '" + line_ + "'");
+    p = SkipBlanks(r.ptr, end);
+    int pol = 0;
+    r = std::from_chars(p, end, pol);
+    if (r.ec != std::errc{} || (pol != 0 && pol != 1 && pol != -1)) {
+      Fail("bad polarity in '" + line_ + "'");
+    }
+    p = SkipBlanks(r.ptr, end);
+    if (p != end) Fail("extra text after the polarity in '" + line_ + "'");
+    e.x = static_cast<uint16_t>(x);
+    e.y = static_cast<uint16_t>(y);
+    e.on = pol == 1;
+    CheckOnSensor(e, "line " + std::to_string(line_number_));
+    return e;
+  }
+
+  ByteSource src_;
+  std::string line_;
+  uint64_t line_number_ = 0;
+};
+
+class TextWriter final : public EventWriter {
+ public:
+  explicit TextWriter(const std::filesystem::path& path)
+      : path_(path), tmp_(TemporaryPathFor(path)), file_(std::fopen(tmp_.c_str(), "wb")) {
+    if (file_ == nullptr) {
+      throw Error(path.string() + ": cannot create " + tmp_.string() + ": " +
+                  std::strerror(errno));
+    }
+  }
+  ~TextWriter() override {
+    if (file_ != nullptr) {
+      std::fclose(file_);
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+    }
+  }
+
+  void Write(EventSpan events) override {
+    char line[64];
+    for (const Event& e : events) {
+      NOCTUA_THROW_UNLESS(e.t >= 0, path_.string() << ": negative event time " << e.t << " us");
+      const int n = std::snprintf(line, sizeof line, "%lld.%06lld %u %u %d\n",
+                                  static_cast<long long>(e.t / 1'000'000),
+                                  static_cast<long long>(e.t % 1'000'000),
+                                  static_cast<unsigned>(e.x), static_cast<unsigned>(e.y),
+                                  e.on ? 1 : 0);
+      if (std::fwrite(line, 1, static_cast<std::size_t>(n), file_) !=
+          static_cast<std::size_t>(n)) {
+        throw Error(path_.string() + ": write failed: " + std::strerror(errno));
+      }
+    }
+  }
+
+  void Close() override {
+    if (file_ == nullptr) return;
+    const bool ok = std::fflush(file_) == 0 && std::fclose(file_) == 0;
+    file_ = nullptr;
+    if (!ok) {
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+      throw Error(path_.string() + ": write failed: " + std::strerror(errno));
+    }
+    std::filesystem::rename(tmp_, path_);
+  }
+
+ private:
+  std::filesystem::path path_;
+  std::filesystem::path tmp_;
+  std::FILE* file_;
+};
+
+}  // namespace
+
+std::unique_ptr<EventReader> OpenText(const std::filesystem::path& path, const ReaderOptions& o) {
+  return std::make_unique<TextReader>(path, o);
+}
+
+std::unique_ptr<EventWriter> CreateTextWriter(const std::filesystem::path& path,
+                                              Resolution /*resolution*/) {
+  return std::make_unique<TextWriter>(path);
+}
+
+}  // namespace noctua::io::detail

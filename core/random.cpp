@@ -1,0 +1,64 @@
+#include "core/random.hpp"
+
+#include <cmath>
+
+namespace noctua {
+
+uint64_t Rng::Below(uint64_t n) {
+  // Lemire, "Fast random integer generation in an interval" (2019).
+  uint64_t x = engine_();
+  __uint128_t m = static_cast<__uint128_t>(x) * n;
+  auto low = static_cast<uint64_t>(m);
+  if (low < n) {
+    const uint64_t threshold = (0 - n) % n;
+    while (low < threshold) {
+      x = engine_();
+      m = static_cast<__uint128_t>(x) * n;
+      low = static_cast<uint64_t>(m);
+    }
+  }
+  return static_cast<uint64_t>(m >> 64);
+}
+
+double Rng::Normal() {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  double u = 0.0;
+  double v = 0.0;
+  double s = 0.0;
+  do {
+    u = 2.0 * Uniform() - 1.0;
+    v = 2.0 * Uniform() - 1.0;
+    s = u * u + v * v;
+  } while (s >= 1.0 || s == 0.0);
+  const double f = std::sqrt(-2.0 * std::log(s) / s);
+  spare_ = v * f;
+  has_spare_ = true;
+  return u * f;
+}
+
+double Rng::Exponential(double rate) {
+  // 1 - Uniform() lies in (0, 1], so the log is finite.
+  return -std::log(1.0 - Uniform()) / rate;
+}
+
+uint64_t Rng::Poisson(double mean) {
+  if (mean <= 0.0) return 0;
+  if (mean > 64.0) {
+    const double x = std::round(Normal(mean, std::sqrt(mean)));
+    return x < 0.0 ? 0 : static_cast<uint64_t>(x);
+  }
+  // Knuth's multiplication method.
+  const double limit = std::exp(-mean);
+  uint64_t k = 0;
+  double p = Uniform();
+  while (p > limit) {
+    ++k;
+    p *= Uniform();
+  }
+  return k;
+}
+
+}  // namespace noctua

@@ -1,0 +1,60 @@
+#pragma once
+/// Seeded random numbers that give the same sequence on every standard library.
+///
+/// Each random component owns a Rng seeded from the run seed and a stable stream name, so adding a
+/// new component never shifts the numbers of the others. The distributions are the project's own
+/// code: the std distributions differ between standard libraries.
+
+#include <cstdint>
+#include <random>
+#include <string_view>
+
+namespace noctua {
+
+/// SplitMix64 finaliser: a well-mixed 64-bit hash of x.
+[[nodiscard]] constexpr uint64_t Mix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+/// Sub-seed for the stream called name under the run seed (FNV-1a of the name, then mixed).
+[[nodiscard]] constexpr uint64_t DeriveSeed(uint64_t seed, std::string_view name) {
+  uint64_t h = 0xCBF29CE484222325ull;
+  for (char c : name) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001B3ull;
+  }
+  return Mix64(seed ^ Mix64(h));
+}
+
+/// A std::mt19937_64 (whose output the standard fixes) with portable distributions.
+class Rng {
+ public:
+  explicit Rng(uint64_t seed) : engine_(seed) {}
+  Rng(uint64_t seed, std::string_view stream) : engine_(DeriveSeed(seed, stream)) {}
+
+  uint64_t NextU64() { return engine_(); }
+  /// Uniform in [0, 1) with 53 random bits.
+  double Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+  /// Uniform in [lo, hi).
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+  /// Uniform integer in [0, n), n > 0, without modulo bias (Lemire's method).
+  uint64_t Below(uint64_t n);
+  /// Standard normal (Marsaglia's polar method; the spare value is kept).
+  double Normal();
+  double Normal(double mean, double sigma) { return mean + sigma * Normal(); }
+  /// Exponential with the given rate (1/mean), rate > 0.
+  double Exponential(double rate);
+  /// Poisson count with the given mean (inversion for small means, normal approximation above 64).
+  uint64_t Poisson(double mean);
+  bool Bernoulli(double p) { return Uniform() < p; }
+
+ private:
+  std::mt19937_64 engine_;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
+}  // namespace noctua

@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+
+# Shared test helpers: the real-data folder, synthetic event generators, allocation counting.
+add_library(noctua_testing STATIC
+  testing/alloc_counter.cpp
+  testing/real_data.cpp
+)
+target_include_directories(noctua_testing PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(noctua_testing PUBLIC noctua::core GTest::gtest PRIVATE noctua::warnings)
+target_compile_definitions(noctua_testing PRIVATE
+  NOCTUA_REAL_DATA_DIR="${NOCTUA_REAL_DATA_DIR}")
+
+# noctua_add_test(<name> SOURCES ... [LIBS ...]): one GoogleTest executable per unit, one ctest.
+function(noctua_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE noctua_testing GTest::gtest_main noctua::warnings ${T_LIBS})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 600)
+endfunction()
+
+if(NOCTUA_BUILD_TESTS)
+  noctua_add_test(random_test SOURCES core/random_test.cpp)
+  noctua_add_test(text_io_test SOURCES io/text_io_test.cpp LIBS noctua::io)
+endif()

@@ -1,0 +1,88 @@
+#include "core/random.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace noctua {
+namespace {
+
+TEST(RandomTest, SameSeedSameStream) {
+  Rng a(42, "shot");
+  Rng b(42, "shot");
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(a.NextU64(), b.NextU64());
+}
+
+TEST(RandomTest, StreamsDiffer) {
+  EXPECT_NE(DeriveSeed(42, "shot"), DeriveSeed(42, "leak"));
+  EXPECT_NE(DeriveSeed(42, "shot"), DeriveSeed(43, "shot"));
+}
+
+// mt19937_64's 10000th output for the default seed is fixed by the C++ standard
+// ([rand.predef]); checking it proves the engine is the standard one, so streams are portable.
+TEST(RandomTest, EngineIsTheStandardMt19937_64) {
+  Rng rng(5489u);
+  uint64_t v = 0;
+  for (int i = 0; i < 10000; ++i) v = rng.NextU64();
+  EXPECT_EQ(v, 9981545732273789042ull);
+}
+
+TEST(RandomTest, UniformMoments) {
+  Rng rng(1, "u");
+  double sum = 0;
+  double sum2 = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double u = rng.Uniform();
+    ASSERT_GE(u, 0.0);
+    ASSERT_LT(u, 1.0);
+    sum += u;
+    sum2 += u * u;
+  }
+  EXPECT_NEAR(sum / n, 0.5, 0.005);
+  EXPECT_NEAR(sum2 / n - 0.25, 1.0 / 12.0, 0.002);
+}
+
+TEST(RandomTest, NormalMoments) {
+  Rng rng(2, "n");
+  double sum = 0;
+  double sum2 = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double x = rng.Normal(3.0, 2.0);
+    sum += x;
+    sum2 += x * x;
+  }
+  const double mean = sum / n;
+  EXPECT_NEAR(mean, 3.0, 0.02);
+  EXPECT_NEAR(std::sqrt(sum2 / n - mean * mean), 2.0, 0.02);
+}
+
+TEST(RandomTest, ExponentialAndPoissonMeans) {
+  Rng rng(3, "e");
+  double sum = 0;
+  uint64_t count = 0;
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) {
+    sum += rng.Exponential(4.0);
+    count += rng.Poisson(2.5);
+  }
+  EXPECT_NEAR(sum / n, 0.25, 0.004);
+  EXPECT_NEAR(static_cast<double>(count) / n, 2.5, 0.03);
+  EXPECT_NEAR(static_cast<double>(rng.Poisson(1000.0)), 1000.0, 200.0);
+}
+
+TEST(RandomTest, BelowIsUnbiasedAndInRange) {
+  Rng rng(4, "b");
+  std::vector<int> hist(7, 0);
+  for (int i = 0; i < 70000; ++i) {
+    const uint64_t v = rng.Below(7);
+    ASSERT_LT(v, 7u);
+    ++hist[v];
+  }
+  for (int h : hist) EXPECT_NEAR(h, 10000, 400);
+}
+
+}  // namespace
+}  // namespace noctua

@@ -1,0 +1,154 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/io/event_reader.hpp"
+#include "tests/testing/real_data.hpp"
+
+namespace noctua::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempFile(const std::string& name, const std::string& content) {
+  const fs::path path = fs::path(::testing::TempDir()) / name;
+  std::ofstream(path, std::ios::binary) << content;
+  return path;
+}
+
+TEST(TextIoTest, SliderDepthCountsAndRanges) {
+  Resolution res;
+  const auto events = ReadAllEvents(testing::RealData("davis240c_ecd_slider_depth_chunk/events.txt"),
+                                    {}, &res);
+  EXPECT_EQ(res, kDavis240);
+  ASSERT_EQ(events.size(), 50000u);
+  std::size_t on = 0;
+  int max_x = 0;
+  int max_y = 0;
+  for (const auto& e : events) {
+    on += e.on ? 1 : 0;
+    max_x = std::max<int>(max_x, e.x);
+    max_y = std::max<int>(max_y, e.y);
+  }
+  EXPECT_EQ(on, 21147u);
+  EXPECT_EQ(max_x, 239);
+  EXPECT_EQ(max_y, 179);
+  EXPECT_EQ(events.front().t, 3811);
+  EXPECT_EQ(events.back().t, 174156);
+  // "0.003820001 127 171 0" is 3820.001 us: the nearest microsecond is 3820.
+  EXPECT_EQ(events[1].t, 3820);
+  EXPECT_EQ(events[1].x, 127);
+  EXPECT_EQ(events[1].y, 171);
+  EXPECT_FALSE(events[1].on);
+}
+
+TEST(TextIoTest, LongDecimalsRoundToTheMicrosecond) {
+  // From the rotation chunks: values Python re-printed with float noise.
+  const auto path = TempFile("long.txt",
+                             "13.595874999000001 1 2 1\n"
+                             "0.6367649989999999 3 4 0\n"
+                             "2.0971630009999997 5 6 1\n"
+                             "2.0000005 7 8 1\n"
+                             "2.0000004999 7 8 1\n"
+                             "2 9 9 -1\n");
+  const auto ev = ReadAllEvents(path);
+  ASSERT_EQ(ev.size(), 6u);
+  EXPECT_EQ(ev[0].t, 13595875);
+  EXPECT_EQ(ev[1].t, 636765);
+  EXPECT_EQ(ev[2].t, 2097163);
+  EXPECT_EQ(ev[3].t, 2000001);
+  EXPECT_EQ(ev[4].t, 2000000);
+  EXPECT_EQ(ev[5].t, 2000000);
+  EXPECT_FALSE(ev[5].on);
+}
+
+TEST(TextIoTest, RotationChunksEndsMatchTheirReadme) {
+  struct Case {
+    const char* seq;
+    std::size_t count;
+    int64_t first_us;
+    int64_t last_us;
+    std::size_t on;
+  };
+  for (const Case& c : {Case{"shapes_rotation", 20000, 2097134, 2195729, 8560},
+                        Case{"dynamic_rotation", 30000, 19098314, 19119366, 12912},
+                        Case{"boxes_rotation", 30000, 13582596, 13595875, 13540},
+                        Case{"poster_rotation", 30000, 636764, 660949, 13243}}) {
+    const auto ev = ReadAllEvents(
+        testing::RealData(std::string("davis240c_ecd_rotation_chunks/") + c.seq + "/events.txt"));
+    ASSERT_EQ(ev.size(), c.count) << c.seq;
+    EXPECT_EQ(ev.front().t, c.first_us) << c.seq;
+    EXPECT_EQ(ev.back().t, c.last_us) << c.seq;
+    std::size_t on = 0;
+    for (const auto& e : ev) on += e.on ? 1 : 0;
+    EXPECT_EQ(on, c.on) << c.seq;
+  }
+}
+
+TEST(TextIoTest, ChunkedReadsEqualOneRead) {
+  const auto path = testing::RealData("davis240c_ecd_slider_depth_chunk/events.txt");
+  const auto all = ReadAllEvents(path);
+  auto reader = OpenEvents(path);
+  std::vector<Event> chunked;
+  std::size_t n = 0;
+  while ((n = reader->Read(chunked, 777)) > 0) ASSERT_LE(n, 777u);
+  EXPECT_EQ(chunked, all);
+}
+
+TEST(TextIoTest, WriteThenReadIsIdentical) {
+  const auto all = ReadAllEvents(testing::RealData("davis240c_ecd_slider_depth_chunk/events.txt"));
+  const fs::path out = fs::path(::testing::TempDir()) / "roundtrip.txt";
+  auto writer = CreateEventWriter(out, Format::kText, kDavis240);
+  writer->Write(all);
+  EXPECT_FALSE(fs::exists(out)) << "the file must appear only on Close()";
+  writer->Close();
+  EXPECT_EQ(ReadAllEvents(out), all);
+}
+
+TEST(TextIoTest, AbandonedWriterKeepsTheOldFile) {
+  const auto out = TempFile("keep.txt", "1.000000 1 1 1\n");
+  {
+    auto writer = CreateEventWriter(out, Format::kText, kDavis240);
+    writer->Write(std::vector<Event>{{5, 2, 2, false}});
+  }
+  const auto ev = ReadAllEvents(out);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].t, 1000000);
+  for (const auto& entry : fs::directory_iterator(out.parent_path())) {
+    EXPECT_EQ(entry.path().string().find("keep.txt.partial"), std::string::npos);
+  }
+}
+
+TEST(TextIoTest, ErrorsNameFileAndLine) {
+  const auto path = TempFile("bad.txt", "0.1 1 2 1\n0.2 1 x 1\n");
+  auto reader = OpenEvents(path);
+  std::vector<Event> out;
+  try {
+    reader->Read(out, 10);
+    FAIL() << "expected a FormatError";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.txt:2: bad y"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TextIoTest, OffSensorEventIsAnError) {
+  const auto path = TempFile("off.txt", "0.1 240 2 1\n");
+  EXPECT_THROW(ReadAllEvents(path), FormatError);
+  ReaderOptions wide;
+  wide.resolution = Resolution{346, 260};
+  EXPECT_EQ(ReadAllEvents(path, wide).size(), 1u);
+}
+
+TEST(TextIoTest, MissingAndUnknownFiles) {
+  EXPECT_THROW(OpenEvents("/nonexistent/file.txt"), FormatError);
+  const auto junk = TempFile("junk.bin", std::string("\x01\x02\x03 hello", 9));
+  try {
+    OpenEvents(junk);
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown event-file format"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace noctua::io
