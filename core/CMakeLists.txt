@@ -1,7 +1,9 @@
 # noctua_core: the perception and avoidance stages. Eigen and the std library only.
 add_library(noctua_core
+  ba_filter.cpp
   check.cpp
   random.cpp
+  synth/noise.cpp
 )
 add_library(noctua::core ALIAS noctua_core)
 target_include_directories(noctua_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -20,6 +20,7 @@ function(noctua_add_test name)
 endfunction()
 
 if(NOCTUA_BUILD_TESTS)
+  noctua_add_test(ba_filter_test SOURCES core/ba_filter_test.cpp)
   noctua_add_test(random_test SOURCES core/random_test.cpp)
   noctua_add_test(text_io_test SOURCES io/text_io_test.cpp LIBS noctua::io)
 endif()

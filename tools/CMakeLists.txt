@@ -1,20 +1,42 @@
 # Quality harnesses (ROC, corner precision/recall, detection rates) shared by `noctua eval` and tests.
 add_library(noctua_eval STATIC
+  eval/filter_eval.cpp
   eval/metrics.cpp
 )
 add_library(noctua::eval ALIAS noctua_eval)
 target_link_libraries(noctua_eval PUBLIC noctua::core noctua::io PRIVATE noctua::warnings)
 
-if(NOCTUA_BUILD_BENCHMARKS)
-  find_package(benchmark REQUIRED)
-  # Google Benchmark cases of every stage (an object library keeps their static registrations);
-  # linked into `noctua bench` and into the plain noctua_benchmarks runner.
-  add_library(noctua_bench_cases OBJECT
+# Google Benchmark cases of every stage (an object library keeps their static registrations);
+# linked into `noctua bench` and, with NOCTUA_BUILD_BENCHMARKS, into the plain noctua_benchmarks runner.
+find_package(benchmark REQUIRED)
+add_library(noctua_bench_cases OBJECT
     bench/bench_data.cpp
+    bench/filter_bench.cpp
   )
-  target_link_libraries(noctua_bench_cases PUBLIC noctua::core noctua::io noctua::eval benchmark::benchmark
-                        PRIVATE noctua::warnings)
-  target_compile_definitions(noctua_bench_cases PRIVATE NOCTUA_REAL_DATA_DIR="${NOCTUA_REAL_DATA_DIR}")
+target_link_libraries(noctua_bench_cases PUBLIC noctua::core noctua::io noctua::eval benchmark::benchmark
+                      PRIVATE noctua::warnings)
+target_compile_definitions(noctua_bench_cases PRIVATE NOCTUA_REAL_DATA_DIR="${NOCTUA_REAL_DATA_DIR}")
+if(NOCTUA_BUILD_BENCHMARKS)
   add_executable(noctua_benchmarks bench/bench_main.cpp)
   target_link_libraries(noctua_benchmarks PRIVATE noctua_bench_cases benchmark::benchmark)
 endif()
+
+# The `noctua` command line.
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+# Debian's per-module OpenCV packages ship no CMake config: find the four modules noctua uses.
+find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(module core imgproc imgcodecs videoio)
+  find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  list(APPEND NOCTUA_OPENCV_LIBRARIES ${OPENCV_${module}_LIBRARY})
+endforeach()
+
+add_executable(noctua
+  noctua/bench.cpp
+  noctua/eval.cpp
+  noctua/main.cpp
+  noctua/plot.cpp
+)
+target_include_directories(noctua SYSTEM PRIVATE ${OPENCV_INCLUDE_DIR})
+target_link_libraries(noctua PRIVATE noctua::core noctua::io noctua::eval noctua_bench_cases
+  CLI11::CLI11 nlohmann_json::nlohmann_json ${NOCTUA_OPENCV_LIBRARIES} noctua::warnings)

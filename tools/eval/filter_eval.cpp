@@ -1,0 +1,132 @@
+#include "tools/eval/filter_eval.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "core/io/event_reader.hpp"
+#include "core/random.hpp"
+#include "core/synth/noise.hpp"
+
+namespace noctua::eval {
+
+std::vector<CorrelationFilter::Params> FilterRocOptions::DefaultFilters() {
+  std::vector<CorrelationFilter::Params> filters;
+  for (int k : {1, 2, 3, 4, 6, 8}) filters.push_back({9, k, 0, false, false});
+  for (int k : {2, 4}) filters.push_back({9, k, 0, true, false});
+  filters.push_back(CorrelationFilter::BafParams(0));
+  for (int k : {2, 3, 4}) filters.push_back(CorrelationFilter::StcfParams(k, 0));
+  return filters;
+}
+
+std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
+  std::vector<FilterCurve> curves;
+  std::vector<uint8_t> keep;
+  for (const std::string& path : options.recordings) {
+    Resolution res;
+    const std::vector<Event> signal = io::ReadAllEvents(path, {}, &res);
+    const std::filesystem::path p(path);
+    const std::string name = (p.parent_path().filename() / p.filename()).string();
+    for (double rate : options.rates_hz) {
+      const uint64_t seed = DeriveSeed(options.seed, name + "@" + std::to_string(rate));
+      const synth::LabeledEvents mixed = synth::InjectShotNoise(signal, res, rate, seed);
+      const auto n_signal = static_cast<uint64_t>(
+          std::count(mixed.is_signal.begin(), mixed.is_signal.end(), uint8_t{1}));
+      const uint64_t n_noise = mixed.events.size() - n_signal;
+      for (CorrelationFilter::Params params : options.filters) {
+        FilterCurve curve;
+        curve.recording = name;
+        curve.rate_hz = rate;
+        curve.signal_events = n_signal;
+        curve.noise_events = n_noise;
+        for (int64_t dt : options.dts_us) {
+          params.dt_us = dt;
+          CorrelationFilter filter(res, params);
+          filter.Classify(mixed.events, keep);
+          uint64_t kept_signal = 0;
+          uint64_t kept_noise = 0;
+          for (std::size_t i = 0; i < keep.size(); ++i) {
+            if (keep[i] == 0) continue;
+            if (mixed.is_signal[i] != 0) {
+              ++kept_signal;
+            } else {
+              ++kept_noise;
+            }
+          }
+          curve.points.push_back(
+              {static_cast<double>(dt),
+               n_noise == 0 ? 0.0 : static_cast<double>(kept_noise) / static_cast<double>(n_noise),
+               n_signal == 0 ? 0.0
+                             : static_cast<double>(kept_signal) / static_cast<double>(n_signal)});
+          curve.filter = params;
+          curve.filter_name = filter.Name();
+        }
+        curve.auc = RocAuc(curve.points);
+        curve.tpr_at_5pct_fpr = TprAtFpr(curve.points, 0.05);
+        curves.push_back(std::move(curve));
+      }
+    }
+  }
+  return curves;
+}
+
+namespace {
+std::string Fixed(double v, int decimals) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+}  // namespace
+
+std::string FilterRocMarkdown(const std::vector<FilterCurve>& curves) {
+  std::ostringstream md;
+  std::map<std::pair<std::string, double>, std::vector<const FilterCurve*>> groups;
+  for (const auto& c : curves) groups[{c.recording, c.rate_hz}].push_back(&c);
+  for (auto& [key, group] : groups) {
+    std::sort(group.begin(), group.end(),
+              [](const FilterCurve* a, const FilterCurve* b) { return a->auc > b->auc; });
+    md << "\n### " << key.first << ", " << Fixed(key.second, 0) << " Hz/pixel shot noise ("
+       << group.front()->signal_events << " signal, " << group.front()->noise_events
+       << " noise events)\n\n";
+    md << "| filter | ROC AUC | TPR at 5 % FPR | best dt (max TPR-FPR) |\n|---|---|---|---|\n";
+    for (const FilterCurve* c : group) {
+      const auto best = std::max_element(
+          c->points.begin(), c->points.end(),
+          [](const RocPoint& a, const RocPoint& b) { return a.tpr - a.fpr < b.tpr - b.fpr; });
+      md << "| " << c->filter_name << " | " << Fixed(c->auc, 4) << " | "
+         << Fixed(c->tpr_at_5pct_fpr, 4) << " | " << Fixed(best->param / 1000.0, 1) << " ms |\n";
+    }
+  }
+  return md.str();
+}
+
+std::string FilterRocSummaryMarkdown(const std::vector<FilterCurve>& curves) {
+  std::map<double, std::map<std::string, std::pair<double, double>>> sums;  // rate -> name -> sums
+  std::map<double, std::map<std::string, int>> counts;
+  for (const auto& c : curves) {
+    auto& s = sums[c.rate_hz][c.filter_name];
+    s.first += c.auc;
+    s.second += c.tpr_at_5pct_fpr;
+    ++counts[c.rate_hz][c.filter_name];
+  }
+  std::ostringstream md;
+  md << "| noise | filter | mean ROC AUC | mean TPR at 5 % FPR |\n|---|---|---|---|\n";
+  for (const auto& [rate, by_name] : sums) {
+    std::vector<std::pair<std::string, std::pair<double, double>>> rows;
+    for (const auto& [name, s] : by_name) {
+      const double n = counts[rate][name];
+      rows.push_back({name, {s.first / n, s.second / n}});
+    }
+    std::sort(rows.begin(), rows.end(),
+              [](const auto& a, const auto& b) { return a.second.first > b.second.first; });
+    for (const auto& [name, m] : rows) {
+      md << "| " << Fixed(rate, 0) << " Hz | " << name << " | " << Fixed(m.first, 4) << " | "
+         << Fixed(m.second, 4) << " |\n";
+    }
+  }
+  return md.str();
+}
+
+}  // namespace noctua::eval

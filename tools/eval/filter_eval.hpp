@@ -1,0 +1,53 @@
+#pragma once
+/// Denoising ROC harness: seeded shot noise injected into real recordings (the DND21 method), the
+/// filters swept over dt (and k), and ROC AUC and TPR at 5 % FPR per filter.
+///
+/// The recording's own events are the signal and the injected events the noise: TPR is the
+/// fraction of recording events a filter keeps, FPR the fraction of injected events it keeps.
+/// Real recordings carry some sensor noise of their own, which counts as signal here, so a
+/// perfect AUC of 1 is out of reach by construction; every filter sees the same input.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/ba_filter.hpp"
+#include "tools/eval/metrics.hpp"
+
+namespace noctua::eval {
+
+struct FilterRocOptions {
+  /// Recordings, as paths (any format noctua reads).
+  std::vector<std::string> recordings;
+  std::vector<double> rates_hz = {1.0, 5.0, 10.0};
+  std::vector<int64_t> dts_us = {100,    200,    500,     1'000,   2'000,   5'000,    10'000,
+                                 20'000, 50'000, 100'000, 200'000, 500'000, 1'000'000};
+  /// Filter families, each swept over dts_us: window, k and polarity as in the Params.
+  std::vector<CorrelationFilter::Params> filters = DefaultFilters();
+  uint64_t seed = 1;
+
+  static std::vector<CorrelationFilter::Params> DefaultFilters();
+};
+
+struct FilterCurve {
+  std::string recording;  ///< The recording's file name, with its folder.
+  double rate_hz = 0.0;
+  CorrelationFilter::Params filter;
+  std::string filter_name;
+  std::vector<RocPoint> points;  ///< One per dt.
+  double auc = 0.0;
+  double tpr_at_5pct_fpr = 0.0;
+  uint64_t signal_events = 0;
+  uint64_t noise_events = 0;
+};
+
+/// Runs every (recording, rate, filter) curve; deterministic for a given seed.
+std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options);
+
+/// A Markdown table: per recording and rate, each filter's AUC and TPR at 5 % FPR, best first.
+std::string FilterRocMarkdown(const std::vector<FilterCurve>& curves);
+
+/// The same as a summary table over recordings: mean AUC per (rate, filter).
+std::string FilterRocSummaryMarkdown(const std::vector<FilterCurve>& curves);
+
+}  // namespace noctua::eval

@@ -1,0 +1,22 @@
+#pragma once
+/// The subcommands of the `noctua` command line; each adds itself to the app.
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace noctua::cli {
+
+void AddProcessCommand(CLI::App& app);
+void AddBenchCommand(CLI::App& app);
+void AddEvalCommand(CLI::App& app);
+
+/// Writes text to path atomically: a temporary file beside it, then a rename.
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view text);
+
+/// The default folder of the real recordings: $NOCTUA_REAL_DATA_DIR, else ../shared/data/real.
+std::filesystem::path DefaultDataDir();
+
+}  // namespace noctua::cli

@@ -1,0 +1,62 @@
+// The `noctua` command line: process recordings, benchmark and evaluate the stages.
+
+#include <CLI/CLI.hpp>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+
+#include <unistd.h>
+
+#include "core/check.hpp"
+#include "tools/noctua/commands.hpp"
+
+namespace noctua::cli {
+
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view text) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  std::filesystem::path tmp = path;
+  tmp += ".partial-" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw Error(path.string() + ": cannot write: " + std::strerror(errno));
+    }
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+std::filesystem::path DefaultDataDir() {
+  if (const char* env = std::getenv("NOCTUA_REAL_DATA_DIR")) return env;
+  return "../shared/data/real";
+}
+
+}  // namespace noctua::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"noctua: night-time obstacle detection and avoidance with event cameras"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "noctua 0.1.0");
+  noctua::cli::AddBenchCommand(app);
+  noctua::cli::AddEvalCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const noctua::Error& e) {
+    std::cerr << "noctua: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "noctua: error: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}
