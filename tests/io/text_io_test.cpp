@@ -18,8 +18,8 @@ fs::path TempFile(const std::string& name, const std::string& content) {
 
 TEST(TextIoTest, SliderDepthCountsAndRanges) {
   Resolution res;
-  const auto events = ReadAllEvents(testing::RealData("davis240c_ecd_slider_depth_chunk/events.txt"),
-                                    {}, &res);
+  const auto events =
+      ReadAllEvents(testing::RealData("davis240c_ecd_slider_depth_chunk/events.txt"), {}, &res);
   EXPECT_EQ(res, kDavis240);
   ASSERT_EQ(events.size(), 50000u);
   std::size_t on = 0;
@@ -98,6 +98,7 @@ TEST(TextIoTest, ChunkedReadsEqualOneRead) {
 TEST(TextIoTest, WriteThenReadIsIdentical) {
   const auto all = ReadAllEvents(testing::RealData("davis240c_ecd_slider_depth_chunk/events.txt"));
   const fs::path out = fs::path(::testing::TempDir()) / "roundtrip.txt";
+  fs::remove(out);
   auto writer = CreateEventWriter(out, Format::kText, kDavis240);
   writer->Write(all);
   EXPECT_FALSE(fs::exists(out)) << "the file must appear only on Close()";
