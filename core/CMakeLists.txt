@@ -2,8 +2,11 @@
 add_library(noctua_core
   ba_filter.cpp
   check.cpp
+  hough_detector.cpp
   random.cpp
+  slicer.cpp
   synth/noise.cpp
+  synth/objects.cpp
 )
 add_library(noctua::core ALIAS noctua_core)
 target_include_directories(noctua_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -18,18 +18,20 @@ namespace noctua {
 
 class CorrelationFilter {
  public:
+  /// The defaults are the best of the ROC harness (results/quality/filter_roc.md): the paper's 9x9
+  /// window with k = 4 same-polarity neighbours within 5 ms.
   struct Params {
     int window = 9;                 ///< Side of the square window in pixels (odd, 3..15).
-    int k = 2;                      ///< Distinct neighbours that must have fired within dt.
-    int64_t dt_us = 10'000;         ///< Support window in microseconds.
-    bool polarity_aware = false;    ///< Count only neighbours whose last event had the same polarity.
+    int k = 4;                      ///< Distinct neighbours that must have fired within dt.
+    int64_t dt_us = 5'000;          ///< Support window in microseconds.
+    bool polarity_aware = true;     ///< Count only neighbours whose last event had the same polarity.
     bool first_event_passes = false;  ///< The first event ever seen at a pixel passes unchecked.
     /// Throws noctua::Error naming the first invalid field.
     void Validate() const;
   };
 
-  /// The paper's 9x9 kNN filter.
-  static Params PaperParams() { return {}; }
+  /// The paper's 9x9 kNN filter with k = 2 of any polarity (the paper gives no k or dt).
+  static Params PaperParams(int64_t dt_us = 5'000) { return {9, 2, dt_us, false, false}; }
   /// BAF: any of the 8 neighbours within dt.
   static Params BafParams(int64_t dt_us = 10'000) { return {3, 1, dt_us, false, false}; }
   /// STCF: k of the 8 neighbours within dt.

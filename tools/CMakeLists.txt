@@ -1,5 +1,6 @@
 # Quality harnesses (ROC, corner precision/recall, detection rates) shared by `noctua eval` and tests.
 add_library(noctua_eval STATIC
+  eval/detection_eval.cpp
   eval/filter_eval.cpp
   eval/metrics.cpp
 )
@@ -12,6 +13,7 @@ find_package(benchmark REQUIRED)
 add_library(noctua_bench_cases OBJECT
     bench/bench_data.cpp
     bench/filter_bench.cpp
+    bench/hough_bench.cpp
   )
 target_link_libraries(noctua_bench_cases PUBLIC noctua::core noctua::io noctua::eval benchmark::benchmark
                       PRIVATE noctua::warnings)

@@ -1,5 +1,6 @@
-// Background-activity filters on real recordings, in events/s: the paper's 9x9 kNN filter against
-// the BAF and STCF baselines, run in the same process on the same input.
+// Background-activity filters on real recordings, in events/s: the paper's 9x9 kNN filter (k = 2)
+// and noctua's default (9x9, k = 4, polarity-aware) against the BAF and STCF baselines, run in the
+// same process on the same input.
 
 #include <benchmark/benchmark.h>
 
@@ -43,6 +44,9 @@ void RunFilter(benchmark::State& state, const Recording& rec,
 void BM_Filter_Knn9(benchmark::State& state) {
   RunFilter(state, NoisySliderDepth(), CorrelationFilter::PaperParams());
 }
+void BM_Filter_Knn9_PolarityK4(benchmark::State& state) {
+  RunFilter(state, NoisySliderDepth(), CorrelationFilter::Params{});
+}
 void BM_Filter_Stcf3(benchmark::State& state) {
   RunFilter(state, NoisySliderDepth(), CorrelationFilter::StcfParams(2, 10'000));
 }
@@ -59,6 +63,7 @@ void BM_Filter_Stcf3_DynamicRotation(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Filter_Knn9);
+BENCHMARK(BM_Filter_Knn9_PolarityK4);
 BENCHMARK(BM_Filter_Stcf3);
 BENCHMARK(BM_Filter_Baf3);
 BENCHMARK(BM_Filter_Knn9_DynamicRotation);
