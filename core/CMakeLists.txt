@@ -3,10 +3,13 @@ add_library(noctua_core
   ba_filter.cpp
   check.cpp
   hough_detector.cpp
+  lc_harris.cpp
+  pipeline.cpp
   random.cpp
   slicer.cpp
   synth/noise.cpp
   synth/objects.cpp
+  synth/polygons.cpp
 )
 add_library(noctua::core ALIAS noctua_core)
 target_include_directories(noctua_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,5 +1,6 @@
 # Quality harnesses (ROC, corner precision/recall, detection rates) shared by `noctua eval` and tests.
 add_library(noctua_eval STATIC
+  eval/corner_eval.cpp
   eval/detection_eval.cpp
   eval/filter_eval.cpp
   eval/metrics.cpp
@@ -12,8 +13,10 @@ target_link_libraries(noctua_eval PUBLIC noctua::core noctua::io PRIVATE noctua:
 find_package(benchmark REQUIRED)
 add_library(noctua_bench_cases OBJECT
     bench/bench_data.cpp
+    bench/corner_bench.cpp
     bench/filter_bench.cpp
     bench/hough_bench.cpp
+    bench/pipeline_bench.cpp
   )
 target_link_libraries(noctua_bench_cases PUBLIC noctua::core noctua::io noctua::eval benchmark::benchmark
                       PRIVATE noctua::warnings)
@@ -26,6 +29,7 @@ endif()
 # The `noctua` command line.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
 # Debian's per-module OpenCV packages ship no CMake config: find the four modules noctua uses.
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
 foreach(module core imgproc imgcodecs videoio)
@@ -37,8 +41,11 @@ add_executable(noctua
   noctua/bench.cpp
   noctua/eval.cpp
   noctua/main.cpp
+  noctua/panels.cpp
+  noctua/params.cpp
   noctua/plot.cpp
+  noctua/process.cpp
 )
 target_include_directories(noctua SYSTEM PRIVATE ${OPENCV_INCLUDE_DIR})
 target_link_libraries(noctua PRIVATE noctua::core noctua::io noctua::eval noctua_bench_cases
-  CLI11::CLI11 nlohmann_json::nlohmann_json ${NOCTUA_OPENCV_LIBRARIES} noctua::warnings)
+  CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp ${NOCTUA_OPENCV_LIBRARIES} noctua::warnings)

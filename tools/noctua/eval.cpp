@@ -6,6 +6,9 @@
 #include <memory>
 
 #include "core/check.hpp"
+#include "core/io/event_reader.hpp"
+#include "tools/eval/corner_eval.hpp"
+#include "tools/eval/detection_eval.hpp"
 #include "tools/eval/filter_eval.hpp"
 #include "tools/noctua/commands.hpp"
 #include "tools/noctua/plot.hpp"
@@ -45,7 +48,7 @@ void PlotRoc(const std::filesystem::path& png, const std::vector<eval::FilterCur
     spec.y_label = "TPR (signal kept)";
     std::vector<Series> series;
     int ci = 0;
-    for (const char* name : {"knn9 k=2", "knn9 k=4", "stcf k=2", "baf"}) {
+    for (const char* name : {"knn9 k=2", "knn9 k=4 pol", "stcf k=2", "baf"}) {
       for (const auto& c : curves) {
         if (c.recording != recording || c.rate_hz != rate || c.filter_name != name) continue;
         Series s;
@@ -108,8 +111,82 @@ void AddFilterEval(CLI::App& parent) {
                      eval::FilterRocMarkdown(curves);
     WriteFileAtomic(opts->out / "filter_roc.md", md);
     WriteFileAtomic(opts->out / "filter_roc.json", CurvesJson(curves).dump(1));
-    if (!curves.empty()) PlotRoc(opts->out / "filter_roc.png", curves, curves.front().recording);
+    if (!curves.empty()) {
+      // The moving arm of the pick task is the closest to an obstacle seen by a still camera.
+      std::string shown = curves.front().recording;
+      for (const auto& c : curves) {
+        if (c.recording.find("pick") != std::string::npos) shown = c.recording;
+      }
+      PlotRoc(opts->out / "filter_roc.png", curves, shown);
+    }
     std::cout << eval::FilterRocSummaryMarkdown(curves);
+  });
+}
+
+void AddCornerEval(CLI::App& parent) {
+  auto* cmd = parent.add_subcommand(
+      "corners", "Corner precision/recall on synthetic polygons; corner rates on shapes_rotation");
+  struct Options {
+    std::filesystem::path data = DefaultDataDir();
+    std::filesystem::path out = "results/quality";
+    uint64_t seed = 1;
+    int scenes = 4;
+  };
+  auto opts = std::make_shared<Options>();
+  cmd->add_option("--data", opts->data, "Folder of the real recordings")->capture_default_str();
+  cmd->add_option("--out", opts->out, "Output folder")->capture_default_str();
+  cmd->add_option("--seed", opts->seed, "Scene seed")->capture_default_str();
+  cmd->add_option("--scenes", opts->scenes, "Synthetic scenes")->capture_default_str();
+  cmd->callback([opts] {
+    eval::CornerEvalOptions options;
+    options.seed = opts->seed;
+    options.scenes = opts->scenes;
+    const auto synthetic = eval::EvaluateSyntheticCorners(options);
+    Resolution res;
+    const auto shapes = io::ReadAllEvents(
+        opts->data / "davis240c_ecd_rotation_chunks/shapes_rotation/events.txt", {}, &res);
+    const auto real = eval::EvaluateRecordingCorners(shapes, res, "shapes_rotation", options);
+    const std::string md = "# Corners\n\nSeeded synthetic moving polygons (seed " +
+                           std::to_string(opts->seed) + ", " + std::to_string(opts->scenes) +
+                           " scenes) with exact vertex positions.\n\n" + synthetic.markdown +
+                           "\n## shapes_rotation (real DAVIS240C; no ground truth)\n\n" +
+                           real.markdown;
+    WriteFileAtomic(opts->out / "corners.md", md);
+    std::cout << md;
+  });
+}
+
+void AddDetectionEval(CLI::App& parent) {
+  auto* cmd = parent.add_subcommand(
+      "detection", "Object detection on seeded synthetic moving objects with noise");
+  struct Options {
+    std::filesystem::path out = "results/quality";
+    uint64_t seed = 1;
+    int scenes = 12;
+  };
+  auto opts = std::make_shared<Options>();
+  cmd->add_option("--out", opts->out, "Output folder")->capture_default_str();
+  cmd->add_option("--seed", opts->seed, "Scene seed")->capture_default_str();
+  cmd->add_option("--scenes", opts->scenes, "Synthetic scenes")->capture_default_str();
+  cmd->callback([opts] {
+    std::vector<std::pair<std::string, eval::DetectionReport>> rows;
+    for (const auto& [name, velocity] :
+         std::vector<std::pair<std::string, VelocityMethod>>{
+             {"normal flow (default)", VelocityMethod::kNormalFlow},
+             {"position over time", VelocityMethod::kPositionOverTime},
+             {"plane normal (literal)", VelocityMethod::kPlaneNormal}}) {
+      eval::DetectionEvalParams params;
+      params.seed = opts->seed;
+      params.scenes = opts->scenes;
+      params.detector.velocity = velocity;
+      rows.emplace_back(name, eval::EvaluateDetection(params));
+    }
+    const std::string md = "# Detection\n\nSeeded synthetic moving objects with shot noise (seed " +
+                           std::to_string(opts->seed) + ", " + std::to_string(opts->scenes) +
+                           " scenes), sliced and detected by the default pipeline stages.\n\n" +
+                           eval::MarkdownTable(rows);
+    WriteFileAtomic(opts->out / "detection.md", md);
+    std::cout << md;
   });
 }
 
@@ -119,6 +196,8 @@ void AddEvalCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("eval", "Quality harnesses: filter ROC, corners, detection");
   cmd->require_subcommand(1);
   AddFilterEval(*cmd);
+  AddCornerEval(*cmd);
+  AddDetectionEval(*cmd);
 }
 
 }  // namespace noctua::cli

@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   CLI::App app{"noctua: night-time obstacle detection and avoidance with event cameras"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "noctua 0.1.0");
+  noctua::cli::AddProcessCommand(app);
   noctua::cli::AddBenchCommand(app);
   noctua::cli::AddEvalCommand(app);
   try {

@@ -45,19 +45,19 @@ cv::Mat DrawPanel(const PlotSpec& spec, const std::vector<Series>& series) {
                 cv::LINE_AA);
   }
   cv::rectangle(img, {left, top}, {left + w, top + h}, black, 1);
-  cv::putText(img, spec.title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, black, 1, cv::LINE_AA);
+  cv::putText(img, spec.title, {left, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1, cv::LINE_AA);
   cv::putText(img, spec.x_label, {left + w / 2 - 60, spec.height - 12}, cv::FONT_HERSHEY_SIMPLEX,
               0.5, black, 1, cv::LINE_AA);
   cv::putText(img, spec.y_label, {5, top - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
-  int legend_y = top + 20;
+  int legend_y = top + h - 18 * static_cast<int>(series.size());
   for (const Series& s : series) {
     const cv::Scalar c = Bgr(s.color_bgr);
     for (std::size_t i = 1; i < s.x.size(); ++i) {
       cv::line(img, {fx(s.x[i - 1]), fy(s.y[i - 1])}, {fx(s.x[i]), fy(s.y[i])}, c, 2, cv::LINE_AA);
     }
     for (std::size_t i = 0; i < s.x.size(); ++i) cv::circle(img, {fx(s.x[i]), fy(s.y[i])}, 3, c, -1);
-    cv::line(img, {left + w - 170, legend_y - 4}, {left + w - 145, legend_y - 4}, c, 2);
-    cv::putText(img, s.label, {left + w - 140, legend_y}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
+    cv::line(img, {left + w - 200, legend_y - 4}, {left + w - 175, legend_y - 4}, c, 2);
+    cv::putText(img, s.label, {left + w - 170, legend_y}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
                 cv::LINE_AA);
     legend_y += 18;
   }

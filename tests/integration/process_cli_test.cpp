@@ -1,0 +1,200 @@
+// `noctua process` end to end: the real binary on a real recording, its files read back.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+#include "core/io/event_reader.hpp"
+#include "tests/testing/real_data.hpp"
+
+namespace noctua {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+CliRun Noctua(const std::string& args) {
+  const std::string cmd = std::string(NOCTUA_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string output;
+  char buf[4096];
+  while (pipe != nullptr && std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
+  const int status = pipe != nullptr ? pclose(pipe) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+fs::path Out(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / name;
+  fs::remove_all(p);
+  return p;
+}
+
+std::vector<std::string> Lines(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+TEST(ProcessCliTest, WritesConsistentOutputs) {
+  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/dynamic_rotation/events.txt");
+  const fs::path out = Out("process-dynamic");
+  const CliRun run = Noctua("process " + input.string() + " --out " + out.string() + " --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+
+  std::ifstream summary_file(out / "summary.json");
+  const auto summary = nlohmann::json::parse(summary_file);
+  EXPECT_EQ(summary["events_in"], 30000);
+  EXPECT_EQ(summary["format"], "text");
+  EXPECT_EQ(summary["sensor"]["width"], 240);
+  const uint64_t kept = summary["events_kept_by_filter"];
+  EXPECT_GT(kept, 1000u);
+  EXPECT_LT(kept, 30000u);
+  EXPECT_EQ(summary["stages"]["filter"]["events_in"], 30000);
+  EXPECT_EQ(summary["stages"]["filter"]["events_out"], kept);
+  EXPECT_GT(summary["stages"]["filter"]["events_per_second"].get<double>(), 0.0);
+  EXPECT_EQ(summary["params"]["filter"]["window"], 9);
+
+  // One detections line per slice; the slices hold exactly the filtered events, in time order.
+  const auto lines = Lines(out / "detections.jsonl");
+  ASSERT_EQ(lines.size(), summary["slices"].get<std::size_t>());
+  uint64_t sliced = 0;
+  uint64_t objects = 0;
+  int64_t previous_end = INT64_MIN;
+  for (const auto& line : lines) {
+    const auto slice = nlohmann::json::parse(line);
+    sliced += slice["events"].get<uint64_t>();
+    objects += slice["objects"].size();
+    EXPECT_GE(slice["t_begin_us"].get<int64_t>(), previous_end);
+    EXPECT_GE(slice["t_end_us"].get<int64_t>(), slice["t_begin_us"].get<int64_t>());
+    previous_end = slice["t_end_us"];
+    for (const auto& o : slice["objects"]) {
+      const auto& box = o["bbox"];
+      EXPECT_LE(box[0].get<int>(), box[2].get<int>());
+      EXPECT_LT(box[2].get<int>(), 240);
+      EXPECT_GE(o["centroid"][0].get<double>(), box[0].get<double>());
+      EXPECT_LE(o["centroid"][0].get<double>(), box[2].get<double>());
+    }
+  }
+  EXPECT_EQ(sliced, kept);
+  EXPECT_EQ(objects, summary["objects"].get<uint64_t>());
+  EXPECT_GT(objects, 0u) << "a seated person moving in an office: the detector must find something";
+
+  // The corner events are a readable event file, a subset of the input in time order.
+  const auto corners = io::ReadAllEvents(out / "corners.txt");
+  EXPECT_EQ(corners.size(), summary["corners"].get<std::size_t>());
+  EXPECT_TRUE(std::is_sorted(corners.begin(), corners.end(),
+                             [](const Event& a, const Event& b) { return a.t < b.t; }));
+
+  // panels.png: a PNG with four 480 x 360 panels side by side and a caption strip.
+  std::ifstream png(out / "panels.png", std::ios::binary);
+  unsigned char header[24] = {};
+  png.read(reinterpret_cast<char*>(header), sizeof header);
+  ASSERT_TRUE(png.good());
+  EXPECT_EQ(std::string(reinterpret_cast<char*>(header) + 1, 3), "PNG");
+  const auto be32 = [&](int at) {
+    return (uint32_t{header[at]} << 24) | (uint32_t{header[at + 1]} << 16) |
+           (uint32_t{header[at + 2]} << 8) | uint32_t{header[at + 3]};
+  };
+  EXPECT_EQ(be32(16), 4u * 480u);
+  EXPECT_EQ(be32(20), 360u + 28u);
+  for (const auto& entry : fs::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().string().find("partial"), std::string::npos) << entry.path();
+  }
+}
+
+TEST(ProcessCliTest, SameInputSameOutputs) {
+  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
+  const fs::path a = Out("process-same-a");
+  const fs::path b = Out("process-same-b");
+  ASSERT_EQ(Noctua("process " + input.string() + " --quiet --out " + a.string()).exit_code, 0);
+  ASSERT_EQ(Noctua("process " + input.string() + " --quiet --out " + b.string()).exit_code, 0);
+  EXPECT_EQ(Lines(a / "corners.txt"), Lines(b / "corners.txt"));
+  // Detections carry wall-clock latencies; compare them without.
+  const auto la = Lines(a / "detections.jsonl");
+  const auto lb = Lines(b / "detections.jsonl");
+  ASSERT_EQ(la.size(), lb.size());
+  for (std::size_t i = 0; i < la.size(); ++i) {
+    auto ja = nlohmann::json::parse(la[i]);
+    auto jb = nlohmann::json::parse(lb[i]);
+    ja.erase("latency_us");
+    jb.erase("latency_us");
+    EXPECT_EQ(ja, jb) << "slice " << i;
+  }
+}
+
+TEST(ProcessCliTest, BadInputExitsWithTwoAndAClearMessage) {
+  const CliRun missing = Noctua("process /nonexistent/recording.aedat --quiet --out " +
+                             Out("process-missing").string());
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.output.find("/nonexistent/recording.aedat: no such file"), std::string::npos)
+      << missing.output;
+
+  const fs::path junk = fs::path(::testing::TempDir()) / "junk.bin";
+  std::ofstream(junk, std::ios::binary) << std::string("\x01\x02\x03\x04 not events", 16);
+  const CliRun unknown = Noctua("process " + junk.string() + " --quiet --out " + Out("process-junk").string());
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.output.find("unknown event-file format"), std::string::npos) << unknown.output;
+}
+
+TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
+  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
+  const fs::path yaml = fs::path(::testing::TempDir()) / "params.yaml";
+  std::ofstream(yaml) << "filter:\n  window: 9\n  dt_usec: 5000\n";
+  CliRun run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+                   Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("params.yaml:3:3: filter.dt_usec: unknown field"), std::string::npos)
+      << run.output;
+
+  std::ofstream(yaml, std::ios::trunc) << "filter:\n  k: many\n";
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("params.yaml:2:6: filter.k: expected an integer"), std::string::npos)
+      << run.output;
+
+  std::ofstream(yaml, std::ios::trunc) << "filter:\n  window: 8\n";
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("filter.window"), std::string::npos) << run.output;
+
+  // A valid file changes the effective parameters written to summary.json.
+  std::ofstream(yaml, std::ios::trunc) << "filter: {k: 3, dt_us: 4000}\ncorners: {score: corrected}\n";
+  const fs::path out = Out("process-params-ok");
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " + out.string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  std::ifstream summary_file(out / "summary.json");
+  const auto summary = nlohmann::json::parse(summary_file);
+  EXPECT_EQ(summary["params"]["filter"]["k"], 3);
+  EXPECT_EQ(summary["params"]["filter"]["dt_us"], 4000);
+  EXPECT_EQ(summary["params"]["corners"]["score"], "corrected");
+}
+
+TEST(ProcessCliTest, VideoIsWritten) {
+  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
+  const fs::path out = Out("process-video");
+  const CliRun run = Noctua("process " + input.string() + " --quiet --video --frame-ms 10 --out " + out.string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  ASSERT_TRUE(fs::exists(out / "panels.mp4"));
+  // An MP4 starts with an 'ftyp' box.
+  std::ifstream mp4(out / "panels.mp4", std::ios::binary);
+  char head[8] = {};
+  mp4.read(head, 8);
+  EXPECT_EQ(std::string(head + 4, 4), "ftyp");
+  EXPECT_GT(fs::file_size(out / "panels.mp4"), 10000u);
+}
+
+}  // namespace
+}  // namespace noctua

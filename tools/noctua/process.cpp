@@ -1,0 +1,317 @@
+// `noctua process FILE`: the paper's perception pipeline on a recording. Writes summary.json,
+// detections.jsonl, the corner events, panels.png and, with --video, an MP4 of the panels.
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include <unistd.h>
+
+#include "core/check.hpp"
+#include "core/io/event_reader.hpp"
+#include "core/pipeline.hpp"
+#include "tools/noctua/commands.hpp"
+#include "tools/noctua/panels.hpp"
+#include "tools/noctua/params.hpp"
+
+namespace noctua::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr std::size_t kChunk = 1 << 16;
+
+struct ProcessOptions {
+  std::filesystem::path input;
+  std::filesystem::path out;
+  std::filesystem::path params_yaml;
+  std::string sensor;
+  std::string format;
+  bool video = false;
+  double frame_ms = 33.333;
+  bool quiet = false;
+};
+
+Resolution ParseSensor(const std::string& s) {
+  Resolution r;
+  char x = 0;
+  char extra = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &r.width, &x, &r.height, &extra) != 3 || x != 'x' ||
+      !r.valid()) {
+    throw Error("--sensor: expected WIDTHxHEIGHT such as 240x180, got '" + s + "'");
+  }
+  return r;
+}
+
+nlohmann::json ObjectJson(const Object& o) {
+  return {{"bbox", {o.x_min, o.y_min, o.x_max, o.y_max}},
+          {"centroid", {o.cx, o.cy}},
+          {"event_count", o.event_count},
+          {"velocity_px_s", {o.vx_px_s, o.vy_px_s}},
+          {"plane_normal", {o.normal.x(), o.normal.y(), o.normal.z()}}};
+}
+
+nlohmann::json StageJson(const StageCounters& c) {
+  return {{"events_in", c.events_in},
+          {"events_out", c.events_out},
+          {"seconds", c.seconds},
+          {"events_per_second",
+           c.seconds > 0 ? static_cast<double>(c.events_in) / c.seconds : 0.0}};
+}
+
+/// A text file written beside its target and renamed into place on Commit().
+class AtomicTextFile {
+ public:
+  explicit AtomicTextFile(std::filesystem::path path)
+      : path_(std::move(path)),
+        tmp_(path_.string() + ".partial-" + std::to_string(::getpid())),
+        out_(tmp_, std::ios::binary | std::ios::trunc) {
+    NOCTUA_THROW_UNLESS(out_.good(), path_.string() << ": cannot create");
+  }
+  ~AtomicTextFile() {
+    if (!committed_) {
+      out_.close();
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+    }
+  }
+  std::ofstream& stream() { return out_; }
+  void Commit() {
+    out_.close();
+    NOCTUA_THROW_UNLESS(!out_.fail(), path_.string() << ": write failed");
+    std::filesystem::rename(tmp_, path_);
+    committed_ = true;
+  }
+
+ private:
+  std::filesystem::path path_;
+  std::filesystem::path tmp_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
+
+void RunProcess(const ProcessOptions& opts) {
+  io::ReaderOptions reader_options;
+  if (!opts.sensor.empty()) reader_options.resolution = ParseSensor(opts.sensor);
+  if (!opts.format.empty()) reader_options.format = io::ParseFormat(opts.format);
+  PipelineParams params;
+  if (!opts.params_yaml.empty()) LoadPipelineParams(opts.params_yaml, params);
+  auto reader = io::OpenEvents(opts.input, reader_options);
+  const Resolution res = reader->resolution();
+  const std::filesystem::path out =
+      opts.out.empty() ? std::filesystem::path("out") / opts.input.stem() : opts.out;
+  std::filesystem::create_directories(out);
+
+  // Pass 1: the whole stream through the pipeline, streaming every output.
+  Pipeline pipeline(res, params);
+  AtomicTextFile detections(out / "detections.jsonl");
+  auto corner_writer = io::CreateEventWriter(out / "corners.txt", io::Format::kText, res);
+  const int scale = res.width <= 400 ? 2 : 1;
+  std::unique_ptr<cv::VideoWriter> video;
+  std::filesystem::path video_tmp = out / "panels.partial.mp4";
+  PanelRenderer frame(res, scale);
+  const auto frame_us = static_cast<int64_t>(opts.frame_ms * 1000.0);
+  int64_t frame_begin = INT64_MIN;
+  std::vector<Object> last_objects;
+  auto emit_frame = [&](int64_t t_begin) {
+    frame.SetObjects(last_objects);
+    const cv::Mat img = frame.Render(opts.input.filename().string() + "  t = " +
+                                     std::to_string(t_begin / 1000) + " ms");
+    if (!video) {
+      video = std::make_unique<cv::VideoWriter>(video_tmp.string(),
+                                                cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30.0,
+                                                img.size());
+      NOCTUA_THROW_UNLESS(video->isOpened(), out.string()
+                                                 << ": cannot open an MP4 writer (OpenCV videoio "
+                                                    "without an FFmpeg backend?)");
+    }
+    video->write(img);
+    frame.Clear();
+  };
+
+  struct Best {
+    uint64_t object_events = 0;
+    int64_t t_begin = 0;
+    int64_t t_end = -1;
+    std::vector<Object> objects;
+  } best;
+  uint64_t events_in = 0;
+  uint64_t corners_total = 0;
+  uint64_t largest_slice = 0;
+  std::vector<Event> chunk;
+  std::vector<Event> filtered;
+  std::vector<Event> corners;
+  chunk.reserve(kChunk);
+  const auto start = Clock::now();
+  auto last_progress = start;
+  const auto on_slice = [&](const SliceReport& r, EventSpan events) {
+    nlohmann::json objects = nlohmann::json::array();
+    uint64_t object_events = 0;
+    for (const Object& o : r.objects) {
+      objects.push_back(ObjectJson(o));
+      object_events += o.event_count;
+    }
+    largest_slice = std::max<uint64_t>(largest_slice, events.size());
+    detections.stream() << nlohmann::json{{"slice", r.slice.index},
+                                          {"t_begin_us", r.slice.t_begin_us},
+                                          {"t_end_us", r.slice.t_end_us},
+                                          {"events", events.size()},
+                                          {"corners", r.corners},
+                                          {"latency_us", r.latency_seconds * 1e6},
+                                          {"objects", objects}}
+                               .dump()
+                        << "\n";
+    if (object_events > best.object_events) {
+      best = {object_events, r.slice.t_begin_us, r.slice.t_end_us, r.objects};
+    }
+    last_objects = r.objects;
+  };
+  while (true) {
+    chunk.clear();
+    if (reader->Read(chunk, kChunk) == 0) break;
+    events_in += chunk.size();
+    filtered.clear();
+    corners.clear();
+    pipeline.Process(chunk, on_slice, &filtered, &corners);
+    corner_writer->Write(corners);
+    corners_total += corners.size();
+    if (opts.video) {
+      // Split this chunk's events into frames of frame_ms of sensor time.
+      std::size_t ri = 0, fi = 0, ci = 0;
+      if (frame_begin == INT64_MIN) frame_begin = chunk.front().t;
+      while (true) {
+        const int64_t frame_end = frame_begin + frame_us;
+        auto take = [frame_end](const std::vector<Event>& v, std::size_t& i) {
+          const std::size_t b = i;
+          while (i < v.size() && v[i].t < frame_end) ++i;
+          return EventSpan(v).subspan(b, i - b);
+        };
+        frame.AddRaw(take(chunk, ri));
+        frame.AddFiltered(take(filtered, fi));
+        frame.AddCorners(take(corners, ci));
+        if (ri == chunk.size()) break;
+        emit_frame(frame_begin);
+        frame_begin = frame_end;
+      }
+    }
+    const auto now = Clock::now();
+    if (!opts.quiet && now - last_progress > std::chrono::seconds(1)) {
+      std::cerr << "process: " << events_in << " events, t = " << chunk.back().t / 1000
+                << " ms\r" << std::flush;
+      last_progress = now;
+    }
+  }
+  pipeline.Finish(on_slice);
+  if (opts.video && frame_begin != INT64_MIN) emit_frame(frame_begin);
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  corner_writer->Close();
+  detections.Commit();
+  if (video) {
+    video->release();
+    std::filesystem::rename(video_tmp, out / "panels.mp4");
+  }
+
+  // Pass 2: the same deterministic run again, keeping the events of the panel window.
+  PanelRenderer panels(res, scale);
+  {
+    auto again = io::OpenEvents(opts.input, reader_options);
+    Pipeline replay(res, params);
+    const int64_t t0 = best.t_end >= 0 ? best.t_begin : INT64_MIN;
+    const int64_t t1 = best.t_end >= 0 ? best.t_end : INT64_MAX;
+    while (true) {
+      chunk.clear();
+      if (again->Read(chunk, kChunk) == 0) break;
+      filtered.clear();
+      corners.clear();
+      replay.Process(chunk, nullptr, &filtered, &corners);
+      auto window = [t0, t1](const std::vector<Event>& v) {
+        const auto b = std::lower_bound(v.begin(), v.end(), t0,
+                                        [](const Event& e, int64_t t) { return e.t < t; });
+        const auto e = std::upper_bound(b, v.end(), t1,
+                                        [](int64_t t, const Event& ev) { return t < ev.t; });
+        return EventSpan(&*b, static_cast<std::size_t>(e - b));
+      };
+      if (!chunk.empty() && chunk.front().t <= t1 && chunk.back().t >= t0) {
+        panels.AddRaw(window(chunk));
+        panels.AddFiltered(window(filtered));
+        panels.AddCorners(window(corners));
+      }
+      if (chunk.back().t > t1) break;
+    }
+    panels.SetObjects(best.objects);
+    char caption[160];
+    std::snprintf(caption, sizeof caption, "%s  window %.3f .. %.3f ms",
+                  opts.input.filename().c_str(), static_cast<double>(best.t_begin) / 1000.0,
+                  static_cast<double>(best.t_end) / 1000.0);
+    const std::filesystem::path png_tmp = out / "panels.partial.png";
+    NOCTUA_THROW_UNLESS(cv::imwrite(png_tmp.string(), panels.Render(caption)),
+                        out.string() << ": cannot write panels.png");
+    std::filesystem::rename(png_tmp, out / "panels.png");
+  }
+
+  const PipelineCounters c = pipeline.counters();
+  nlohmann::json warnings = reader->warnings();
+  nlohmann::json summary = {
+      {"input", opts.input.string()},
+      {"format", io::FormatName(reader->format())},
+      {"sensor", {{"width", res.width}, {"height", res.height}}},
+      {"events_in", events_in},
+      {"events_kept_by_filter", c.filter.events_out},
+      {"slices", c.slices},
+      {"largest_slice_events", largest_slice},
+      {"objects", c.objects},
+      {"corners", corners_total},
+      {"time_span_us", nullptr},
+      {"wall_seconds", wall},
+      {"events_per_second", wall > 0 ? static_cast<double>(events_in) / wall : 0.0},
+      {"stages",
+       {{"filter", StageJson(c.filter)},
+        {"slicer", StageJson(c.slicer)},
+        {"detector", StageJson(c.detector)},
+        {"corners", StageJson(c.corners)}}},
+      {"slice_latency_us",
+       {{"max", c.max_latency_seconds * 1e6},
+        {"mean", c.slices > 0 ? c.sum_latency_seconds / static_cast<double>(c.slices) * 1e6 : 0.0}}},
+      {"panel_window_us", {best.t_begin, best.t_end}},
+      {"params", PipelineParamsJson(params)},
+      {"reader_warnings", warnings},
+      {"outputs", {"summary.json", "detections.jsonl", "corners.txt", "panels.png"}},
+  };
+  if (video) summary["outputs"].push_back("panels.mp4");
+  summary.erase("time_span_us");
+  WriteFileAtomic(out / "summary.json", summary.dump(2) + "\n");
+  if (!opts.quiet) std::cerr << std::string(60, ' ') << "\r";
+  std::printf("%s: %llu events, %llu kept, %llu slices, %llu objects, %llu corners, %.2f M events/s -> %s\n",
+              opts.input.filename().c_str(), static_cast<unsigned long long>(events_in),
+              static_cast<unsigned long long>(c.filter.events_out),
+              static_cast<unsigned long long>(c.slices), static_cast<unsigned long long>(c.objects),
+              static_cast<unsigned long long>(corners_total),
+              wall > 0 ? static_cast<double>(events_in) / wall / 1e6 : 0.0, out.c_str());
+}
+
+}  // namespace
+
+void AddProcessCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("process", "Run the perception pipeline on an event recording");
+  auto opts = std::make_shared<ProcessOptions>();
+  cmd->add_option("file", opts->input, "Event file (text, AEDAT 2.0/4.0, HDF5, EVT 2.0/3.0, DAT, npy)")
+      ->required();
+  cmd->add_option("--out", opts->out, "Output folder (default out/<file stem>)");
+  cmd->add_option("--params", opts->params_yaml, "YAML file of stage parameters");
+  cmd->add_option("--sensor", opts->sensor, "Sensor size WxH for formats that do not carry it");
+  cmd->add_option("--format", opts->format, "Force the input format instead of detecting it");
+  cmd->add_flag("--video", opts->video, "Also write panels.mp4 over the whole recording");
+  cmd->add_option("--frame-ms", opts->frame_ms, "Sensor time per video frame")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_flag("--quiet", opts->quiet, "No progress on stderr");
+  cmd->callback([opts] { RunProcess(*opts); });
+}
+
+}  // namespace noctua::cli
