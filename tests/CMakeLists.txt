@@ -3,10 +3,11 @@ find_package(GTest REQUIRED)
 # Shared test helpers: the real-data folder, synthetic event generators, allocation counting.
 add_library(noctua_testing STATIC
   testing/alloc_counter.cpp
+  testing/io_helpers.cpp
   testing/real_data.cpp
 )
 target_include_directories(noctua_testing PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(noctua_testing PUBLIC noctua::core GTest::gtest PRIVATE noctua::warnings)
+target_link_libraries(noctua_testing PUBLIC noctua::core noctua::io GTest::gtest PRIVATE noctua::warnings)
 target_compile_definitions(noctua_testing PRIVATE
   NOCTUA_REAL_DATA_DIR="${NOCTUA_REAL_DATA_DIR}")
 

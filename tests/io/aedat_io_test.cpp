@@ -11,41 +11,20 @@
 
 #include "core/io/event_reader.hpp"
 #include "core/random.hpp"
+#include "tests/testing/io_helpers.hpp"
 #include "tests/testing/real_data.hpp"
 
 namespace noctua::io {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::FormatErrorOf;
+using testing::Slurp;
+using testing::TempFile;
 
-fs::path TempFile(const std::string& name, const std::string& content) {
-  const fs::path path = fs::path(::testing::TempDir()) / name;
-  std::ofstream(path, std::ios::binary) << content;
-  return path;
-}
 
-std::string Slurp(const fs::path& path) {
-  std::string bytes(static_cast<std::size_t>(fs::file_size(path)), '\0');
-  std::ifstream(path, std::ios::binary)
-      .read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  return bytes;
-}
 
-/// The FormatError message of f(), or "" (and a test failure) if it does not throw one.
-template <typename F>
-std::string FormatErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const FormatError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected a FormatError";
-  return "";
-}
 
-#define EXPECT_HAS(text, word)                               \
-  EXPECT_NE(std::string(text).find(word), std::string::npos) \
-      << "'" << (word) << "' not in: " << (text)
 
 struct Summary {
   std::size_t count = 0;

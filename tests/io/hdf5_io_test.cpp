@@ -8,12 +8,15 @@
 
 #include "core/io/event_reader.hpp"
 #include "core/random.hpp"
+#include "tests/testing/io_helpers.hpp"
 #include "tests/testing/real_data.hpp"
 
 namespace noctua::io {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::FormatErrorOf;
+using testing::ReadInChunks;
 
 constexpr const char* kText = "davis240c_ecd_slider_depth_chunk/events.txt";
 constexpr const char* kDsec = "derived_hdf5_from_real_davis240c/slider_depth_chunk_dsec_layout.h5";
@@ -22,16 +25,6 @@ constexpr const char* kMvsec =
 
 fs::path Temp(const std::string& name) { return fs::path(::testing::TempDir()) / ("hdf5_" + name); }
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const FormatError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected a FormatError";
-  return "";
-}
 
 /// A file made with the HDF5 C API, for hand-made inputs and for reading datasets back.
 class H5File {
@@ -115,17 +108,6 @@ std::vector<uint64_t> MsToIdx(const std::vector<Event>& ev) {
   return out;
 }
 
-std::vector<Event> ReadInChunks(const fs::path& path, std::size_t chunk,
-                                const ReaderOptions& options = {}) {
-  auto reader = OpenEvents(path, options);
-  std::vector<Event> out;
-  std::size_t n = 0;
-  while ((n = reader->Read(out, chunk)) > 0) {
-    EXPECT_LE(n, chunk);
-    if (n > chunk) break;
-  }
-  return out;
-}
 
 const std::vector<Event>& TextEvents() {
   static const std::vector<Event> events = ReadAllEvents(testing::RealData(kText));
@@ -160,7 +142,7 @@ TEST(Hdf5IoTest, BothLayoutsGiveTheTextEvents) {
   // The DSEC file says 240x180: another size is an error.
   ReaderOptions other;
   other.resolution = Resolution{346, 260};
-  EXPECT_NE(ErrorOf([&] { OpenEvents(dsec, other); }).find("the file says the sensor is 240x180"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(dsec, other); }).find("the file says the sensor is 240x180"),
             std::string::npos);
 }
 
@@ -295,7 +277,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
     H5File f(other, true);
     f.Write("/images/frame", H5T_STD_U8LE, H5T_NATIVE_UINT8, std::vector<uint8_t>(16, 0));
   }
-  std::string msg = ErrorOf([&] { OpenEvents(other); });
+  std::string msg = FormatErrorOf([&] { OpenEvents(other); });
   EXPECT_NE(msg.find("not_events.h5: an HDF5 file without event datasets (expected /events/t, "
                      "/events/x, /events/y and /events/p (DSEC layout) or /davis/left/events "
                      "(MVSEC layout); found /images)"),
@@ -311,7 +293,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
     f.Write("/events/y", H5T_STD_U16LE, H5T_NATIVE_UINT16, std::vector<uint16_t>{1, 2, 3});
     f.Write("/events/p", H5T_STD_U8LE, H5T_NATIVE_UINT8, std::vector<uint8_t>{1, 0});
   }
-  msg = ErrorOf([&] { OpenEvents(unequal); });
+  msg = FormatErrorOf([&] { OpenEvents(unequal); });
   EXPECT_NE(msg.find("unequal.h5: datasets of unequal length: /events/t has 3 elements but "
                      "/events/p has 2"),
             std::string::npos)
@@ -330,11 +312,11 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
   };
   const fs::path bad_p = Temp("bad_p.h5");
   dsec(bad_p, {1, 2}, {1, 2}, {1, 7});
-  msg = ErrorOf([&] { ReadAllEvents(bad_p); });
+  msg = FormatErrorOf([&] { ReadAllEvents(bad_p); });
   EXPECT_NE(msg.find("bad_p.h5: event 1: polarity 7 in /events/p"), std::string::npos) << msg;
   const fs::path off = Temp("off.h5");
   dsec(off, {1, 2}, {9, 10}, {1, 0});
-  msg = ErrorOf([&] { ReadAllEvents(off); });
+  msg = FormatErrorOf([&] { ReadAllEvents(off); });
   EXPECT_NE(msg.find("off.h5: event 1: event at (10, 0) lies outside the 10x10 sensor"),
             std::string::npos)
       << msg;
@@ -346,7 +328,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
     f.Write("/events/y", H5T_STD_U16LE, H5T_NATIVE_UINT16, std::vector<uint16_t>{1});
     f.Write("/events/p", H5T_STD_U8LE, H5T_NATIVE_UINT8, std::vector<uint8_t>{1});
   }
-  msg = ErrorOf([&] { OpenEvents(float_times); });
+  msg = FormatErrorOf([&] { OpenEvents(float_times); });
   EXPECT_NE(msg.find("float_times.h5: dataset /events/t is not of an integer type"),
             std::string::npos)
       << msg;
@@ -359,7 +341,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
     f.Write("/events/p", H5T_STD_U8LE, H5T_NATIVE_UINT8, std::vector<uint8_t>{1});
     f.WriteAttribute("width", 10);
   }
-  msg = ErrorOf([&] { OpenEvents(width_only); });
+  msg = FormatErrorOf([&] { OpenEvents(width_only); });
   EXPECT_NE(msg.find("width_only.h5: the file has a root attribute 'width' but no 'height'"),
             std::string::npos)
       << msg;
@@ -371,7 +353,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
     f.Write("/davis/left/events", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
             std::vector<double>{1, 2, 0.5, 4, 5, 0.6}, {2, 3});
   }
-  msg = ErrorOf([&] { OpenEvents(three); });
+  msg = FormatErrorOf([&] { OpenEvents(three); });
   EXPECT_NE(msg.find("three_columns.h5: dataset /davis/left/events has shape (2 x 3) (expected "
                      "N x 4"),
             std::string::npos)
@@ -384,7 +366,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
   }
   auto reader = OpenEvents(mvsec_p);
   std::vector<Event> ev;
-  msg = ErrorOf([&] { reader->Read(ev, 10); });
+  msg = FormatErrorOf([&] { reader->Read(ev, 10); });
   EXPECT_NE(msg.find("mvsec_p.h5: /davis/left/events row 1: polarity 0.5"), std::string::npos)
       << msg;
 
@@ -392,7 +374,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
   const fs::path text = testing::RealData(kText);
   ReaderOptions as_h5;
   as_h5.format = Format::kHdf5Dsec;
-  EXPECT_NE(ErrorOf([&] { OpenEvents(text, as_h5); }).find("events.txt: not an HDF5 file"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(text, as_h5); }).find("events.txt: not an HDF5 file"),
             std::string::npos);
 
   // A truncated copy of the real DSEC file.
@@ -403,7 +385,7 @@ TEST(Hdf5IoTest, DamagedInputsGiveFormatErrors) {
     in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     std::ofstream(cut, std::ios::binary) << bytes;
   }
-  msg = ErrorOf([&] { ReadAllEvents(cut); });
+  msg = FormatErrorOf([&] { ReadAllEvents(cut); });
   EXPECT_NE(msg.find("cut.h5: "), std::string::npos) << msg;
 }
 

@@ -8,18 +8,17 @@
 #include <fstream>
 
 #include "core/io/event_reader.hpp"
+#include "tests/testing/io_helpers.hpp"
 #include "tests/testing/real_data.hpp"
 
 namespace noctua::io {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::FormatErrorOf;
+using testing::ReadInChunks;
+using testing::TempFile;
 
-fs::path TempFile(const std::string& name, const std::string& content) {
-  const fs::path path = fs::path(::testing::TempDir()) / ("prophesee_" + name);
-  std::ofstream(path, std::ios::binary) << content;
-  return path;
-}
 
 std::string Le16(uint16_t w) { return {static_cast<char>(w & 0xFF), static_cast<char>(w >> 8)}; }
 std::string Le32(uint32_t w) {
@@ -150,28 +149,7 @@ std::vector<NpyRecord> ReadStructuredNpy(const fs::path& path) {
   return out;
 }
 
-std::vector<Event> ReadInChunks(const fs::path& path, std::size_t chunk,
-                                const ReaderOptions& options = {}) {
-  auto reader = OpenEvents(path, options);
-  std::vector<Event> out;
-  std::size_t n = 0;
-  while ((n = reader->Read(out, chunk)) > 0) {
-    EXPECT_LE(n, chunk);
-    if (n > chunk) break;
-  }
-  return out;
-}
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const FormatError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected a FormatError";
-  return "";
-}
 
 // ---------------------------------------------------------------------------------------------
 // EVT 2.0
@@ -252,7 +230,7 @@ TEST(PropheseeEvt2Test, SensorSizeRulesAndErrors) {
   const std::string events = Le32(0x8u << 28 | 1) + Le32(1u << 28 | 3u << 11 | 2u);
   // No geometry, no known plugin: the size must be given.
   const auto bare = TempFile("bare.raw", "% evt 2.0\n% plugin_name hal_plugin_unknown\n" + events);
-  EXPECT_NE(ErrorOf([&] { OpenEvents(bare); }).find("--sensor"), std::string::npos);
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(bare); }).find("--sensor"), std::string::npos);
   ReaderOptions vga;
   vga.resolution = Resolution{640, 480};
   EXPECT_EQ(ReadAllEvents(bare, vga), (std::vector<Event>{{64, 3, 2, true}}));
@@ -262,19 +240,19 @@ TEST(PropheseeEvt2Test, SensorSizeRulesAndErrors) {
   Resolution res;
   EXPECT_EQ(ReadAllEvents(hd, {}, &res).size(), 1u);
   EXPECT_EQ(res, (Resolution{1280, 720}));
-  EXPECT_NE(ErrorOf([&] { OpenEvents(hd, vga); }).find("the file says the sensor is 1280x720"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(hd, vga); }).find("the file says the sensor is 1280x720"),
             std::string::npos);
 
   // Malformed geometry.
   const auto bad = TempFile("badgeom.raw", "% evt 2.0\n% geometry 640by480\n" + events);
-  const std::string msg = ErrorOf([&] { OpenEvents(bad); });
+  const std::string msg = FormatErrorOf([&] { OpenEvents(bad); });
   EXPECT_NE(msg.find("badgeom.raw: bad header line '% geometry 640by480'"), std::string::npos)
       << msg;
 
   // An event beyond the sensor is corrupt data.
   const std::string small_header = "% evt 2.0\n% geometry 3x3\n";
   const auto small = TempFile("small.raw", small_header + events);
-  const std::string off = ErrorOf([&] { ReadAllEvents(small); });
+  const std::string off = FormatErrorOf([&] { ReadAllEvents(small); });
   EXPECT_NE(off.find("word at byte " + std::to_string(small_header.size() + 4) +
                      ": event at (3, 2) lies outside the 3x3 sensor"),
             std::string::npos)
@@ -283,13 +261,13 @@ TEST(PropheseeEvt2Test, SensorSizeRulesAndErrors) {
   // The header's version wins over a wrong --format.
   ReaderOptions as_evt3 = vga;
   as_evt3.format = Format::kEvt3;
-  EXPECT_NE(ErrorOf([&] { OpenEvents(bare, as_evt3); }).find("the header says EVT 2.0"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(bare, as_evt3); }).find("the header says EVT 2.0"),
             std::string::npos);
   // EVT 2.1 is another encoding.
   const auto v21 = TempFile("v21.raw", "% evt 2.1\n% geometry 8x8\n" + events);
   ReaderOptions as_evt2;
   as_evt2.format = Format::kEvt2;
-  EXPECT_NE(ErrorOf([&] { OpenEvents(v21, as_evt2); }).find("'evt 2.1'"), std::string::npos);
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(v21, as_evt2); }).find("'evt 2.1'"), std::string::npos);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -413,17 +391,17 @@ TEST(PropheseeEvt3Test, VectorRunningOffTheSensorIsAnError) {
   const std::string header = "% evt 3.0\n% geometry 20x4\n";
   const auto path = TempFile("vect_off.raw", header + w(0x8, 1) + w(0x0, 1) + w(0x3, 10) +
                                                  w(0x4, 0x400));  // x = 10 + 10 = 20
-  const std::string msg = ErrorOf([&] { ReadAllEvents(path); });
+  const std::string msg = FormatErrorOf([&] { ReadAllEvents(path); });
   EXPECT_NE(msg.find("vect_off.raw: word at byte " + std::to_string(header.size() + 6) +
                      ": event at (20, 1) lies outside the 20x4 sensor"),
             std::string::npos)
       << msg;
   const auto bad_y = TempFile("y_off.raw", header + w(0x8, 1) + w(0x0, 4) + w(0x2, 0));
-  EXPECT_NE(ErrorOf([&] { ReadAllEvents(bad_y); }).find("event at (0, 4) lies outside"),
+  EXPECT_NE(FormatErrorOf([&] { ReadAllEvents(bad_y); }).find("event at (0, 4) lies outside"),
             std::string::npos);
   const auto contradiction =
       TempFile("contra.raw", "% evt 3.0\n% geometry 20x4\n% format EVT3;height=8;width=20\n");
-  EXPECT_NE(ErrorOf([&] { OpenEvents(contradiction); }).find("an earlier line said 20x4"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(contradiction); }).find("an earlier line said 20x4"),
             std::string::npos);
 }
 
@@ -510,34 +488,34 @@ TEST(PropheseeDatTest, HandMadeFiles) {
 
   const auto big =
       TempFile("size12.dat", header + std::string("\x00\x0C", 2) + DatRecord(1, 1, 1, 1));
-  std::string msg = ErrorOf([&] { OpenEvents(big); });
+  std::string msg = FormatErrorOf([&] { OpenEvents(big); });
   EXPECT_NE(msg.find("size12.dat: byte " + std::to_string(header.size() + 1) + ": event size 12"),
             std::string::npos)
       << msg;
   const auto trig = TempFile("trigger.dat", header + std::string("\x0E\x08", 2));
-  EXPECT_NE(ErrorOf([&] { OpenEvents(trig); }).find("event type 14"), std::string::npos);
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(trig); }).find("event type 14"), std::string::npos);
   const auto bad_width = TempFile("badw.dat", "% Width six\n% Height 4\n" + type_size);
-  EXPECT_NE(ErrorOf([&] { OpenEvents(bad_width); }).find("bad header line '% Width six'"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(bad_width); }).find("bad header line '% Width six'"),
             std::string::npos);
   const auto half = TempFile("half.dat", "% Width 6\n" + type_size);
-  EXPECT_NE(ErrorOf([&] { OpenEvents(half); }).find("gives the sensor width but not the height"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(half); }).find("gives the sensor width but not the height"),
             std::string::npos);
   const auto no_type = TempFile("notype.dat", header);
-  EXPECT_NE(ErrorOf([&] { OpenEvents(no_type); }).find("before the event type and size bytes"),
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(no_type); }).find("before the event type and size bytes"),
             std::string::npos);
   const auto pol = TempFile("pol.dat", header + type_size + DatRecord(1, 1, 1, 3));
-  msg = ErrorOf([&] { ReadAllEvents(pol); });
+  msg = FormatErrorOf([&] { ReadAllEvents(pol); });
   EXPECT_NE(msg.find("record at byte " + std::to_string(header.size() + 2) + ": polarity 3"),
             std::string::npos)
       << msg;
   const auto off = TempFile("off.dat", header + type_size + DatRecord(1, 640, 0, 1));
-  EXPECT_NE(ErrorOf([&] { ReadAllEvents(off); }).find("event at (640, 0) lies outside the 640x480"),
+  EXPECT_NE(FormatErrorOf([&] { ReadAllEvents(off); }).find("event at (640, 0) lies outside the 640x480"),
             std::string::npos);
   // A .dat without size lines and not Event2D version 2 needs the size.
   const auto unknown =
       TempFile("unknown.dat",
                "% Data file containing EventCD events\n% Version 3\n" + std::string("\x0C\x08", 2));
-  EXPECT_NE(ErrorOf([&] { OpenEvents(unknown); }).find("--sensor"), std::string::npos);
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(unknown); }).find("--sensor"), std::string::npos);
 }
 
 }  // namespace

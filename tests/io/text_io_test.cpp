@@ -3,18 +3,15 @@
 #include <fstream>
 
 #include "core/io/event_reader.hpp"
+#include "tests/testing/io_helpers.hpp"
 #include "tests/testing/real_data.hpp"
 
 namespace noctua::io {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::TempFile;
 
-fs::path TempFile(const std::string& name, const std::string& content) {
-  const fs::path path = fs::path(::testing::TempDir()) / name;
-  std::ofstream(path, std::ios::binary) << content;
-  return path;
-}
 
 TEST(TextIoTest, SliderDepthCountsAndRanges) {
   Resolution res;
