@@ -27,8 +27,8 @@ CorrelationFilter::CorrelationFilter(Resolution resolution, const Params& params
   params_.Validate();
   NOCTUA_THROW_UNLESS(resolution.valid(), "filter: invalid sensor size " << resolution.ToString());
   stride_ = resolution.width + 2 * radius_;
-  const auto cells = static_cast<std::size_t>(stride_) *
-                     static_cast<std::size_t>(resolution.height + 2 * radius_);
+  const auto cells =
+      static_cast<std::size_t>(stride_) * static_cast<std::size_t>(resolution.height + 2 * radius_);
   surface_[0].assign(cells, kNever);
   if (params_.polarity_aware) surface_[1].assign(cells, kNever);
 }
@@ -153,7 +153,8 @@ void Run(CorrelationFilter& filter, EventSpan in, StageCounters& counters, Sink&
   }
   counters.events_in += in.size();
   counters.events_out += kept;
-  counters.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  counters.seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 }  // namespace
 

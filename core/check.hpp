@@ -20,17 +20,17 @@ namespace detail {
 }  // namespace noctua
 
 /// Throws noctua::Error with the streamed message when cond is false.
-#define NOCTUA_THROW_UNLESS(cond, msg)            \
-  do {                                            \
-    if (!(cond)) {                                \
-      std::ostringstream noctua_msg_;             \
-      noctua_msg_ << msg; /* NOLINT */            \
-      throw ::noctua::Error(noctua_msg_.str());   \
-    }                                             \
+#define NOCTUA_THROW_UNLESS(cond, msg)          \
+  do {                                          \
+    if (!(cond)) {                              \
+      std::ostringstream noctua_msg_;           \
+      noctua_msg_ << msg; /* NOLINT */          \
+      throw ::noctua::Error(noctua_msg_.str()); \
+    }                                           \
   } while (false)
 
 /// Aborts with a message when an internal invariant does not hold (a bug, never bad input).
-#define NOCTUA_DEMAND(cond)                                                \
-  do {                                                                     \
+#define NOCTUA_DEMAND(cond)                                              \
+  do {                                                                   \
     if (!(cond)) ::noctua::detail::Abort(#cond, __FILE__, __LINE__, ""); \
   } while (false)

@@ -77,7 +77,7 @@ class Pipeline {
   HoughDetector detector_;
   LcHarris corners_;
   std::vector<Event> filtered_;
-  std::vector<Event> corner_events_;   ///< Corner events not yet counted into a slice.
+  std::vector<Event> corner_events_;  ///< Corner events not yet counted into a slice.
   std::size_t corner_cursor_ = 0;
   SliceReport report_;
   std::vector<double> speeds_;

@@ -26,9 +26,7 @@ struct Resolution {
   int height = 0;
 
   [[nodiscard]] bool valid() const { return width > 0 && height > 0; }
-  [[nodiscard]] bool Contains(const Event& e) const {
-    return e.x < width && e.y < height;
-  }
+  [[nodiscard]] bool Contains(const Event& e) const { return e.x < width && e.y < height; }
   [[nodiscard]] std::size_t pixels() const {
     return static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   }

@@ -1,10 +1,10 @@
 #include "core/io/event_reader.hpp"
 
+#include <unistd.h>
+
 #include <array>
 #include <cstring>
 #include <sstream>
-
-#include <unistd.h>
 
 #include "core/io/byte_source.hpp"
 #include "core/io/readers.hpp"
@@ -17,10 +17,14 @@ struct FormatEntry {
   std::string_view name;
 };
 constexpr std::array kFormats{
-    FormatEntry{Format::kText, "text"},         FormatEntry{Format::kAedat2, "aedat2"},
-    FormatEntry{Format::kAedat4, "aedat4"},     FormatEntry{Format::kHdf5Dsec, "h5"},
-    FormatEntry{Format::kHdf5Mvsec, "h5-mvsec"}, FormatEntry{Format::kEvt2, "evt2"},
-    FormatEntry{Format::kEvt3, "evt3"},         FormatEntry{Format::kDat, "dat"},
+    FormatEntry{Format::kText, "text"},
+    FormatEntry{Format::kAedat2, "aedat2"},
+    FormatEntry{Format::kAedat4, "aedat4"},
+    FormatEntry{Format::kHdf5Dsec, "h5"},
+    FormatEntry{Format::kHdf5Mvsec, "h5-mvsec"},
+    FormatEntry{Format::kEvt2, "evt2"},
+    FormatEntry{Format::kEvt3, "evt3"},
+    FormatEntry{Format::kDat, "dat"},
     FormatEntry{Format::kNpy, "npy"},
 };
 
@@ -57,8 +61,7 @@ Format ParseFormat(std::string_view name) {
   }
   if (name == "txt") return Format::kText;
   if (name == "hdf5") return Format::kHdf5Dsec;
-  throw Error("unknown event format '" + std::string(name) + "' (expected one of: " + known +
-              ")");
+  throw Error("unknown event format '" + std::string(name) + "' (expected one of: " + known + ")");
 }
 
 Resolution EventReader::ResolveResolution(const std::filesystem::path& path,
@@ -67,9 +70,8 @@ Resolution EventReader::ResolveResolution(const std::filesystem::path& path,
                                           std::optional<Resolution> fallback) {
   if (from_file && from_file->valid()) {
     if (options.resolution && *options.resolution != *from_file) {
-      throw FormatError(path.string() + ": the file says the sensor is " +
-                        from_file->ToString() + " but " + options.resolution->ToString() +
-                        " was requested");
+      throw FormatError(path.string() + ": the file says the sensor is " + from_file->ToString() +
+                        " but " + options.resolution->ToString() + " was requested");
     }
     return *from_file;
   }
@@ -87,8 +89,8 @@ Resolution EventReader::ResolveResolution(const std::filesystem::path& path,
 void EventReader::CheckOnSensor(const Event& e, std::string_view where) const {
   if (!resolution_.Contains(e)) {
     throw FormatError(path_.string() + ": " + std::string(where) + ": event at (" +
-                      std::to_string(e.x) + ", " + std::to_string(e.y) +
-                      ") lies outside the " + resolution_.ToString() +
+                      std::to_string(e.x) + ", " + std::to_string(e.y) + ") lies outside the " +
+                      resolution_.ToString() +
                       " sensor (corrupt file, or give the right size with --sensor WxH)");
   }
 }
@@ -99,7 +101,8 @@ Format DetectFormat(const std::filesystem::path& path) {
   if (StartsWith(head, "#!AER-DAT4")) return Format::kAedat4;
   if (StartsWith(head, "#!AER-DAT2")) return Format::kAedat2;
   if (StartsWith(head, "#!AER-DAT")) {
-    throw FormatError(path.string() + ": unsupported AEDAT version (noctua reads AEDAT 2.0 and 4.0)");
+    throw FormatError(path.string() +
+                      ": unsupported AEDAT version (noctua reads AEDAT 2.0 and 4.0)");
   }
   if (StartsWith(head, "\x93NUMPY")) return Format::kNpy;
   for (std::size_t at : {0u, 512u, 1024u, 2048u}) {
@@ -176,8 +179,8 @@ std::vector<Event> ReadAllEvents(const std::filesystem::path& path, const Reader
 
 std::unique_ptr<EventWriter> CreateEventWriter(const std::filesystem::path& path, Format format,
                                                Resolution resolution) {
-  NOCTUA_THROW_UNLESS(resolution.valid(),
-                      path.string() << ": invalid sensor size " << resolution.ToString());
+  NOCTUA_THROW_UNLESS(resolution.valid(), path.string()
+                                              << ": invalid sensor size " << resolution.ToString());
   switch (format) {
     case Format::kText:
       return detail::CreateTextWriter(path, resolution);

@@ -50,8 +50,7 @@ const char* SkipBlanks(const char* p, const char* end) {
 class TextReader final : public EventReader {
  public:
   TextReader(const std::filesystem::path& path, const ReaderOptions& options)
-      : EventReader(path, Format::kText,
-                    ResolveResolution(path, std::nullopt, options, kDavis240)),
+      : EventReader(path, Format::kText, ResolveResolution(path, std::nullopt, options, kDavis240)),
         src_(path) {}
 
   std::size_t Read(std::vector<Event>& out, std::size_t max_events) override {
@@ -110,8 +109,7 @@ class TextWriter final : public EventWriter {
   explicit TextWriter(const std::filesystem::path& path)
       : path_(path), tmp_(TemporaryPathFor(path)), file_(std::fopen(tmp_.c_str(), "wb")) {
     if (file_ == nullptr) {
-      throw Error(path.string() + ": cannot create " + tmp_.string() + ": " +
-                  std::strerror(errno));
+      throw Error(path.string() + ": cannot create " + tmp_.string() + ": " + std::strerror(errno));
     }
   }
   ~TextWriter() override {
@@ -126,13 +124,11 @@ class TextWriter final : public EventWriter {
     char line[64];
     for (const Event& e : events) {
       NOCTUA_THROW_UNLESS(e.t >= 0, path_.string() << ": negative event time " << e.t << " us");
-      const int n = std::snprintf(line, sizeof line, "%lld.%06lld %u %u %d\n",
-                                  static_cast<long long>(e.t / 1'000'000),
-                                  static_cast<long long>(e.t % 1'000'000),
-                                  static_cast<unsigned>(e.x), static_cast<unsigned>(e.y),
-                                  e.on ? 1 : 0);
-      if (std::fwrite(line, 1, static_cast<std::size_t>(n), file_) !=
-          static_cast<std::size_t>(n)) {
+      const int n = std::snprintf(
+          line, sizeof line, "%lld.%06lld %u %u %d\n", static_cast<long long>(e.t / 1'000'000),
+          static_cast<long long>(e.t % 1'000'000), static_cast<unsigned>(e.x),
+          static_cast<unsigned>(e.y), e.on ? 1 : 0);
+      if (std::fwrite(line, 1, static_cast<std::size_t>(n), file_) != static_cast<std::size_t>(n)) {
         throw Error(path_.string() + ": write failed: " + std::strerror(errno));
       }
     }

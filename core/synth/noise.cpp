@@ -22,7 +22,9 @@ LabeledEvents InjectShotNoise(EventSpan signal, Resolution resolution, double ra
   if (rate_hz > 0.0) {
     Rng rng(seed, "shot-noise-injection");
     const double mean_per_pixel = rate_hz * static_cast<double>(t1 - t0) * 1e-6;
-    noise.reserve(static_cast<std::size_t>(mean_per_pixel * static_cast<double>(resolution.pixels()) * 1.1) + 16);
+    noise.reserve(
+        static_cast<std::size_t>(mean_per_pixel * static_cast<double>(resolution.pixels()) * 1.1) +
+        16);
     const double rate_per_us = rate_hz * 1e-6;
     for (int y = 0; y < resolution.height; ++y) {
       for (int x = 0; x < resolution.width; ++x) {

@@ -72,8 +72,8 @@ std::vector<Event> RandomClusteredEvents(uint64_t seed, std::size_t n, Resolutio
 TEST(BaFilterTest, IsolatedEventIsRejectedSupportedEventPasses) {
   CorrelationFilter f(kDavis240, {9, 2, 1000, false, false});
   EXPECT_FALSE(f.Accept({0, 100, 100, true}));
-  EXPECT_FALSE(f.Accept({10, 104, 100, true}));   // one neighbour (4 px away) within dt
-  EXPECT_TRUE(f.Accept({20, 100, 104, false}));   // two neighbours
+  EXPECT_FALSE(f.Accept({10, 104, 100, true}));    // one neighbour (4 px away) within dt
+  EXPECT_TRUE(f.Accept({20, 100, 104, false}));    // two neighbours
   EXPECT_FALSE(f.Accept({5000, 100, 100, true}));  // all support older than dt
 }
 
@@ -120,9 +120,9 @@ TEST(BaFilterTest, CornersOfTheSensorAreSafe) {
 }
 
 TEST(BaFilterTest, MatchesTheReferenceDefinition) {
-  const std::vector<Params> configs = {
-      {9, 2, 5000, false, false}, {9, 4, 20000, true, false}, {3, 1, 3000, false, false},
-      {3, 2, 10000, false, true}, {5, 3, 8000, false, false}, {15, 6, 30000, true, true}};
+  const std::vector<Params> configs = {{9, 2, 5000, false, false}, {9, 4, 20000, true, false},
+                                       {3, 1, 3000, false, false}, {3, 2, 10000, false, true},
+                                       {5, 3, 8000, false, false}, {15, 6, 30000, true, true}};
   const auto events = RandomClusteredEvents(7, 40000, kDavis240, 50);
   for (const Params& p : configs) {
     CorrelationFilter fast(kDavis240, p);

@@ -1,14 +1,14 @@
 // `noctua process` end to end: the real binary on a real recording, its files read back.
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
+#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 
 #include "core/io/event_reader.hpp"
 #include "tests/testing/real_data.hpp"
@@ -47,7 +47,8 @@ std::vector<std::string> Lines(const fs::path& path) {
 }
 
 TEST(ProcessCliTest, WritesConsistentOutputs) {
-  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/dynamic_rotation/events.txt");
+  const fs::path input =
+      testing::RealData("davis240c_ecd_rotation_chunks/dynamic_rotation/events.txt");
   const fs::path out = Out("process-dynamic");
   const CliRun run = Noctua("process " + input.string() + " --out " + out.string() + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.output;
@@ -114,7 +115,8 @@ TEST(ProcessCliTest, WritesConsistentOutputs) {
 }
 
 TEST(ProcessCliTest, SameInputSameOutputs) {
-  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
+  const fs::path input =
+      testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
   const fs::path a = Out("process-same-a");
   const fs::path b = Out("process-same-b");
   ASSERT_EQ(Noctua("process " + input.string() + " --quiet --out " + a.string()).exit_code, 0);
@@ -135,24 +137,26 @@ TEST(ProcessCliTest, SameInputSameOutputs) {
 
 TEST(ProcessCliTest, BadInputExitsWithTwoAndAClearMessage) {
   const CliRun missing = Noctua("process /nonexistent/recording.aedat --quiet --out " +
-                             Out("process-missing").string());
+                                Out("process-missing").string());
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.output.find("/nonexistent/recording.aedat: no such file"), std::string::npos)
       << missing.output;
 
   const fs::path junk = fs::path(::testing::TempDir()) / "junk.bin";
   std::ofstream(junk, std::ios::binary) << std::string("\x01\x02\x03\x04 not events", 16);
-  const CliRun unknown = Noctua("process " + junk.string() + " --quiet --out " + Out("process-junk").string());
+  const CliRun unknown =
+      Noctua("process " + junk.string() + " --quiet --out " + Out("process-junk").string());
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.output.find("unknown event-file format"), std::string::npos) << unknown.output;
 }
 
 TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
-  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
+  const fs::path input =
+      testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
   const fs::path yaml = fs::path(::testing::TempDir()) / "params.yaml";
   std::ofstream(yaml) << "filter:\n  window: 9\n  dt_usec: 5000\n";
-  CliRun run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-                   Out("process-params").string());
+  CliRun run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() +
+                      " --out " + Out("process-params").string());
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.output.find("params.yaml:3:3: filter.dt_usec: unknown field"), std::string::npos)
       << run.output;
@@ -171,9 +175,11 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
   EXPECT_NE(run.output.find("filter.window"), std::string::npos) << run.output;
 
   // A valid file changes the effective parameters written to summary.json.
-  std::ofstream(yaml, std::ios::trunc) << "filter: {k: 3, dt_us: 4000}\ncorners: {score: corrected}\n";
+  std::ofstream(yaml, std::ios::trunc)
+      << "filter: {k: 3, dt_us: 4000}\ncorners: {score: corrected}\n";
   const fs::path out = Out("process-params-ok");
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " + out.string());
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               out.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
   std::ifstream summary_file(out / "summary.json");
   const auto summary = nlohmann::json::parse(summary_file);
@@ -183,9 +189,11 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
 }
 
 TEST(ProcessCliTest, VideoIsWritten) {
-  const fs::path input = testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
+  const fs::path input =
+      testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
   const fs::path out = Out("process-video");
-  const CliRun run = Noctua("process " + input.string() + " --quiet --video --frame-ms 10 --out " + out.string());
+  const CliRun run =
+      Noctua("process " + input.string() + " --quiet --video --frame-ms 10 --out " + out.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
   ASSERT_TRUE(fs::exists(out / "panels.mp4"));
   // An MP4 starts with an 'ftyp' box.

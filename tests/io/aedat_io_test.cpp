@@ -22,10 +22,6 @@ using testing::FormatErrorOf;
 using testing::Slurp;
 using testing::TempFile;
 
-
-
-
-
 struct Summary {
   std::size_t count = 0;
   std::size_t on = 0;

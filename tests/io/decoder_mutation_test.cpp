@@ -82,7 +82,8 @@ std::vector<char> Mutate(std::vector<char> bytes, Rng& rng, std::string& what) {
       const auto from = rng.Below(n);
       const auto to = rng.Below(n);
       const auto len = std::min<uint64_t>({1 + rng.Below(2048), n - from, n - to});
-      std::copy_n(bytes.begin() + static_cast<long>(from), len, bytes.begin() + static_cast<long>(to));
+      std::copy_n(bytes.begin() + static_cast<long>(from), len,
+                  bytes.begin() + static_cast<long>(to));
       what = "spliced " + std::to_string(len) + " bytes";
       break;
     }

@@ -25,7 +25,6 @@ constexpr const char* kMvsec =
 
 fs::path Temp(const std::string& name) { return fs::path(::testing::TempDir()) / ("hdf5_" + name); }
 
-
 /// A file made with the HDF5 C API, for hand-made inputs and for reading datasets back.
 class H5File {
  public:
@@ -108,7 +107,6 @@ std::vector<uint64_t> MsToIdx(const std::vector<Event>& ev) {
   return out;
 }
 
-
 const std::vector<Event>& TextEvents() {
   static const std::vector<Event> events = ReadAllEvents(testing::RealData(kText));
   return events;
@@ -142,8 +140,9 @@ TEST(Hdf5IoTest, BothLayoutsGiveTheTextEvents) {
   // The DSEC file says 240x180: another size is an error.
   ReaderOptions other;
   other.resolution = Resolution{346, 260};
-  EXPECT_NE(FormatErrorOf([&] { OpenEvents(dsec, other); }).find("the file says the sensor is 240x180"),
-            std::string::npos);
+  EXPECT_NE(
+      FormatErrorOf([&] { OpenEvents(dsec, other); }).find("the file says the sensor is 240x180"),
+      std::string::npos);
 }
 
 TEST(Hdf5IoTest, DsecFileMsToIdxFollowsTheDefinition) {

@@ -21,10 +21,6 @@ using testing::FormatErrorOf;
 using testing::Slurp;
 using testing::TempFile;
 
-
-
-
-
 std::string Le32(uint32_t v) {
   return {static_cast<char>(v), static_cast<char>(v >> 8), static_cast<char>(v >> 16),
           static_cast<char>(v >> 24)};

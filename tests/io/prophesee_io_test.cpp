@@ -19,7 +19,6 @@ using testing::FormatErrorOf;
 using testing::ReadInChunks;
 using testing::TempFile;
 
-
 std::string Le16(uint16_t w) { return {static_cast<char>(w & 0xFF), static_cast<char>(w >> 8)}; }
 std::string Le32(uint32_t w) {
   return Le16(static_cast<uint16_t>(w & 0xFFFF)) + Le16(static_cast<uint16_t>(w >> 16));
@@ -149,8 +148,6 @@ std::vector<NpyRecord> ReadStructuredNpy(const fs::path& path) {
   return out;
 }
 
-
-
 // ---------------------------------------------------------------------------------------------
 // EVT 2.0
 
@@ -240,8 +237,9 @@ TEST(PropheseeEvt2Test, SensorSizeRulesAndErrors) {
   Resolution res;
   EXPECT_EQ(ReadAllEvents(hd, {}, &res).size(), 1u);
   EXPECT_EQ(res, (Resolution{1280, 720}));
-  EXPECT_NE(FormatErrorOf([&] { OpenEvents(hd, vga); }).find("the file says the sensor is 1280x720"),
-            std::string::npos);
+  EXPECT_NE(
+      FormatErrorOf([&] { OpenEvents(hd, vga); }).find("the file says the sensor is 1280x720"),
+      std::string::npos);
 
   // Malformed geometry.
   const auto bad = TempFile("badgeom.raw", "% evt 2.0\n% geometry 640by480\n" + events);
@@ -498,19 +496,22 @@ TEST(PropheseeDatTest, HandMadeFiles) {
   EXPECT_NE(FormatErrorOf([&] { OpenEvents(bad_width); }).find("bad header line '% Width six'"),
             std::string::npos);
   const auto half = TempFile("half.dat", "% Width 6\n" + type_size);
-  EXPECT_NE(FormatErrorOf([&] { OpenEvents(half); }).find("gives the sensor width but not the height"),
-            std::string::npos);
+  EXPECT_NE(
+      FormatErrorOf([&] { OpenEvents(half); }).find("gives the sensor width but not the height"),
+      std::string::npos);
   const auto no_type = TempFile("notype.dat", header);
-  EXPECT_NE(FormatErrorOf([&] { OpenEvents(no_type); }).find("before the event type and size bytes"),
-            std::string::npos);
+  EXPECT_NE(
+      FormatErrorOf([&] { OpenEvents(no_type); }).find("before the event type and size bytes"),
+      std::string::npos);
   const auto pol = TempFile("pol.dat", header + type_size + DatRecord(1, 1, 1, 3));
   msg = FormatErrorOf([&] { ReadAllEvents(pol); });
   EXPECT_NE(msg.find("record at byte " + std::to_string(header.size() + 2) + ": polarity 3"),
             std::string::npos)
       << msg;
   const auto off = TempFile("off.dat", header + type_size + DatRecord(1, 640, 0, 1));
-  EXPECT_NE(FormatErrorOf([&] { ReadAllEvents(off); }).find("event at (640, 0) lies outside the 640x480"),
-            std::string::npos);
+  EXPECT_NE(
+      FormatErrorOf([&] { ReadAllEvents(off); }).find("event at (640, 0) lies outside the 640x480"),
+      std::string::npos);
   // A .dat without size lines and not Event2D version 2 needs the size.
   const auto unknown =
       TempFile("unknown.dat",

@@ -12,7 +12,6 @@ namespace {
 namespace fs = std::filesystem;
 using testing::TempFile;
 
-
 TEST(TextIoTest, SliderDepthCountsAndRanges) {
   Resolution res;
   const auto events =

@@ -37,8 +37,7 @@ void RunFilter(benchmark::State& state, const Recording& rec,
     benchmark::DoNotOptimize(out.data());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(rec.events.size()));
-  state.counters["kept"] =
-      static_cast<double>(out.size()) / static_cast<double>(rec.events.size());
+  state.counters["kept"] = static_cast<double>(out.size()) / static_cast<double>(rec.events.size());
 }
 
 void BM_Filter_Knn9(benchmark::State& state) {

@@ -17,8 +17,9 @@ void RunPipeline(benchmark::State& state, const char* rel) {
   for (auto _ : state) {
     Pipeline pipeline(rec.resolution, PipelineParams{});
     for (std::size_t i = 0; i < rec.events.size(); i += 4096) {
-      pipeline.Process(EventSpan(rec.events).subspan(i, std::min<std::size_t>(4096, rec.events.size() - i)),
-                       nullptr);
+      pipeline.Process(
+          EventSpan(rec.events).subspan(i, std::min<std::size_t>(4096, rec.events.size() - i)),
+          nullptr);
     }
     pipeline.Finish(nullptr);
     const PipelineCounters c = pipeline.counters();
@@ -29,7 +30,8 @@ void RunPipeline(benchmark::State& state, const char* rel) {
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(rec.events.size()));
   state.counters["slices"] = static_cast<double>(slices) / static_cast<double>(state.iterations());
   state.counters["max_latency_us"] = max_latency * 1e6;
-  state.counters["mean_latency_us"] = slices > 0 ? sum_latency / static_cast<double>(slices) * 1e6 : 0.0;
+  state.counters["mean_latency_us"] =
+      slices > 0 ? sum_latency / static_cast<double>(slices) * 1e6 : 0.0;
 }
 
 void BM_Pipeline_DynamicRotation(benchmark::State& state) {

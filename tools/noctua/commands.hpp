@@ -2,7 +2,6 @@
 /// The subcommands of the `noctua` command line; each adds itself to the app.
 
 #include <CLI/CLI.hpp>
-
 #include <filesystem>
 #include <string>
 #include <string_view>

@@ -1,9 +1,8 @@
 // `noctua eval`: the quality harnesses, writing their tables and plots under results/.
 
-#include <nlohmann/json.hpp>
-
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "core/check.hpp"
 #include "core/io/event_reader.hpp"
@@ -20,7 +19,8 @@ nlohmann::json CurvesJson(const std::vector<eval::FilterCurve>& curves) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& c : curves) {
     nlohmann::json points = nlohmann::json::array();
-    for (const auto& p : c.points) points.push_back({{"dt_us", p.param}, {"fpr", p.fpr}, {"tpr", p.tpr}});
+    for (const auto& p : c.points)
+      points.push_back({{"dt_us", p.param}, {"fpr", p.fpr}, {"tpr", p.tpr}});
     out.push_back({{"recording", c.recording},
                    {"noise_hz_per_pixel", c.rate_hz},
                    {"filter", c.filter_name},
@@ -170,8 +170,7 @@ void AddDetectionEval(CLI::App& parent) {
   cmd->add_option("--scenes", opts->scenes, "Synthetic scenes")->capture_default_str();
   cmd->callback([opts] {
     std::vector<std::pair<std::string, eval::DetectionReport>> rows;
-    for (const auto& [name, velocity] :
-         std::vector<std::pair<std::string, VelocityMethod>>{
+    for (const auto& [name, velocity] : std::vector<std::pair<std::string, VelocityMethod>>{
              {"normal flow (default)", VelocityMethod::kNormalFlow},
              {"position over time", VelocityMethod::kPositionOverTime},
              {"plane normal (literal)", VelocityMethod::kPlaneNormal}}) {

@@ -1,15 +1,14 @@
 // The `noctua` command line: process recordings, benchmark and evaluate the stages.
 
-#include <CLI/CLI.hpp>
+#include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iostream>
-
-#include <unistd.h>
 
 #include "core/check.hpp"
 #include "tools/noctua/commands.hpp"

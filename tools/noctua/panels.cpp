@@ -1,15 +1,16 @@
 #include "tools/noctua/panels.hpp"
 
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace noctua::cli {
 
 PanelRenderer::PanelRenderer(Resolution resolution, int scale)
     : resolution_(resolution), scale_(scale) {}
 
-void PanelRenderer::AddRaw(EventSpan events) { raw_.insert(raw_.end(), events.begin(), events.end()); }
+void PanelRenderer::AddRaw(EventSpan events) {
+  raw_.insert(raw_.end(), events.begin(), events.end());
+}
 void PanelRenderer::AddFiltered(EventSpan events) {
   filtered_.insert(filtered_.end(), events.begin(), events.end());
 }
@@ -40,8 +41,8 @@ cv::Mat PanelRenderer::Panel(const std::vector<Event>& events, bool corners_styl
 }
 
 cv::Mat PanelRenderer::Render(const std::string& caption) const {
-  std::vector<cv::Mat> panels = {Panel(raw_, false), Panel(filtered_, false),
-                                 Panel(corners_, true), Panel(filtered_, false)};
+  std::vector<cv::Mat> panels = {Panel(raw_, false), Panel(filtered_, false), Panel(corners_, true),
+                                 Panel(filtered_, false)};
   cv::Mat& objects = panels[3];
   for (const Object& o : objects_) {
     const cv::Point p0(o.x_min * scale_, o.y_min * scale_);

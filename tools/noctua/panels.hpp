@@ -3,7 +3,6 @@
 /// events, corner events, and the detected objects over the filtered events.
 
 #include <opencv2/core.hpp>
-
 #include <string>
 #include <vector>
 

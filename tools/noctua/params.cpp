@@ -133,8 +133,7 @@ class YamlReader {
     try {
       Assign(value, field);
     } catch (const YAML::BadConversion&) {
-      Fail(value, std::string("expected ") + TypeName<T>() + ", got '" + Scalar(value) + "'",
-           name);
+      Fail(value, std::string("expected ") + TypeName<T>() + ", got '" + Scalar(value) + "'", name);
     }
   }
 
@@ -167,7 +166,9 @@ class YamlReader {
     if constexpr (std::is_floating_point_v<T>) return "a number";
     return "a value";
   }
-  static std::string Scalar(const YAML::Node& n) { return n.IsScalar() ? n.Scalar() : "<not a scalar>"; }
+  static std::string Scalar(const YAML::Node& n) {
+    return n.IsScalar() ? n.Scalar() : "<not a scalar>";
+  }
 
   template <class T>
   void Assign(const YAML::Node& value, T& field) {

@@ -2,9 +2,8 @@
 /// One list of each stage's Params fields drives loading them from YAML (`--params FILE.yaml`),
 /// overriding them, and writing the effective values into summary.json.
 
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "core/pipeline.hpp"
 

@@ -1,18 +1,17 @@
 // `noctua process FILE`: the paper's perception pipeline on a recording. Writes summary.json,
 // detections.jsonl, the corner events, panels.png and, with --video, an MP4 of the panels.
 
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <optional>
-
-#include <unistd.h>
 
 #include "core/check.hpp"
 #include "core/io/event_reader.hpp"
@@ -58,11 +57,11 @@ nlohmann::json ObjectJson(const Object& o) {
 }
 
 nlohmann::json StageJson(const StageCounters& c) {
-  return {{"events_in", c.events_in},
-          {"events_out", c.events_out},
-          {"seconds", c.seconds},
-          {"events_per_second",
-           c.seconds > 0 ? static_cast<double>(c.events_in) / c.seconds : 0.0}};
+  return {
+      {"events_in", c.events_in},
+      {"events_out", c.events_out},
+      {"seconds", c.seconds},
+      {"events_per_second", c.seconds > 0 ? static_cast<double>(c.events_in) / c.seconds : 0.0}};
 }
 
 /// A text file written beside its target and renamed into place on Commit().
@@ -121,12 +120,11 @@ void RunProcess(const ProcessOptions& opts) {
   std::vector<Object> last_objects;
   auto emit_frame = [&](int64_t t_begin) {
     frame.SetObjects(last_objects);
-    const cv::Mat img = frame.Render(opts.input.filename().string() + "  t = " +
-                                     std::to_string(t_begin / 1000) + " ms");
+    const cv::Mat img = frame.Render(opts.input.filename().string() +
+                                     "  t = " + std::to_string(t_begin / 1000) + " ms");
     if (!video) {
-      video = std::make_unique<cv::VideoWriter>(video_tmp.string(),
-                                                cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30.0,
-                                                img.size());
+      video = std::make_unique<cv::VideoWriter>(
+          video_tmp.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30.0, img.size());
       NOCTUA_THROW_UNLESS(video->isOpened(), out.string()
                                                  << ": cannot open an MP4 writer (OpenCV videoio "
                                                     "without an FFmpeg backend?)");
@@ -202,8 +200,8 @@ void RunProcess(const ProcessOptions& opts) {
     }
     const auto now = Clock::now();
     if (!opts.quiet && now - last_progress > std::chrono::seconds(1)) {
-      std::cerr << "process: " << events_in << " events, t = " << chunk.back().t / 1000
-                << " ms\r" << std::flush;
+      std::cerr << "process: " << events_in << " events, t = " << chunk.back().t / 1000 << " ms\r"
+                << std::flush;
       last_progress = now;
     }
   }
@@ -233,8 +231,8 @@ void RunProcess(const ProcessOptions& opts) {
       auto window = [t0, t1](const std::vector<Event>& v) {
         const auto b = std::lower_bound(v.begin(), v.end(), t0,
                                         [](const Event& e, int64_t t) { return e.t < t; });
-        const auto e = std::upper_bound(b, v.end(), t1,
-                                        [](int64_t t, const Event& ev) { return t < ev.t; });
+        const auto e =
+            std::upper_bound(b, v.end(), t1, [](int64_t t, const Event& ev) { return t < ev.t; });
         return EventSpan(&*b, static_cast<std::size_t>(e - b));
       };
       if (!chunk.empty() && chunk.front().t <= t1 && chunk.back().t >= t0) {
@@ -277,7 +275,8 @@ void RunProcess(const ProcessOptions& opts) {
         {"corners", StageJson(c.corners)}}},
       {"slice_latency_us",
        {{"max", c.max_latency_seconds * 1e6},
-        {"mean", c.slices > 0 ? c.sum_latency_seconds / static_cast<double>(c.slices) * 1e6 : 0.0}}},
+        {"mean",
+         c.slices > 0 ? c.sum_latency_seconds / static_cast<double>(c.slices) * 1e6 : 0.0}}},
       {"panel_window_us", {best.t_begin, best.t_end}},
       {"params", PipelineParamsJson(params)},
       {"reader_warnings", warnings},
@@ -287,12 +286,14 @@ void RunProcess(const ProcessOptions& opts) {
   summary.erase("time_span_us");
   WriteFileAtomic(out / "summary.json", summary.dump(2) + "\n");
   if (!opts.quiet) std::cerr << std::string(60, ' ') << "\r";
-  std::printf("%s: %llu events, %llu kept, %llu slices, %llu objects, %llu corners, %.2f M events/s -> %s\n",
-              opts.input.filename().c_str(), static_cast<unsigned long long>(events_in),
-              static_cast<unsigned long long>(c.filter.events_out),
-              static_cast<unsigned long long>(c.slices), static_cast<unsigned long long>(c.objects),
-              static_cast<unsigned long long>(corners_total),
-              wall > 0 ? static_cast<double>(events_in) / wall / 1e6 : 0.0, out.c_str());
+  std::printf(
+      "%s: %llu events, %llu kept, %llu slices, %llu objects, %llu corners, %.2f M events/s -> "
+      "%s\n",
+      opts.input.filename().c_str(), static_cast<unsigned long long>(events_in),
+      static_cast<unsigned long long>(c.filter.events_out),
+      static_cast<unsigned long long>(c.slices), static_cast<unsigned long long>(c.objects),
+      static_cast<unsigned long long>(corners_total),
+      wall > 0 ? static_cast<double>(events_in) / wall / 1e6 : 0.0, out.c_str());
 }
 
 }  // namespace
@@ -300,7 +301,8 @@ void RunProcess(const ProcessOptions& opts) {
 void AddProcessCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("process", "Run the perception pipeline on an event recording");
   auto opts = std::make_shared<ProcessOptions>();
-  cmd->add_option("file", opts->input, "Event file (text, AEDAT 2.0/4.0, HDF5, EVT 2.0/3.0, DAT, npy)")
+  cmd->add_option("file", opts->input,
+                  "Event file (text, AEDAT 2.0/4.0, HDF5, EVT 2.0/3.0, DAT, npy)")
       ->required();
   cmd->add_option("--out", opts->out, "Output folder (default out/<file stem>)");
   cmd->add_option("--params", opts->params_yaml, "YAML file of stage parameters");
