@@ -21,10 +21,12 @@ class CorrelationFilter {
   /// The defaults are the best of the ROC harness (results/quality/filter_roc.md): the paper's 9x9
   /// window with k = 4 same-polarity neighbours within 5 ms.
   struct Params {
-    int window = 9;              ///< Side of the square window in pixels (odd, 3..15).
-    int k = 4;                   ///< Distinct neighbours that must have fired within dt.
-    int64_t dt_us = 5'000;       ///< Support window in microseconds.
-    bool polarity_aware = true;  ///< Count only neighbours whose last event had the same polarity.
+    int window = 9;         ///< Side of the square window in pixels (odd, 3..15).
+    int k = 4;              ///< Distinct neighbours that must have fired within dt.
+    int64_t dt_us = 5'000;  ///< Support window in microseconds.
+    /// Count only neighbours that fired an event of the event's own polarity within dt (one
+    /// surface of active events per polarity).
+    bool polarity_aware = true;
     bool first_event_passes = false;  ///< The first event ever seen at a pixel passes unchecked.
     /// Throws noctua::Error naming the first invalid field.
     void Validate() const;
