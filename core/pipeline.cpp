@@ -53,6 +53,11 @@ void Pipeline::Process(EventSpan raw, const SliceCallback& on_slice, std::vector
   }
   slicer_.Feed(filtered_);
   ReportSlices(on_slice);
+  // The raw stream's time closes slices on time even when the filter keeps nothing (rule 3).
+  if (!raw.empty()) {
+    slicer_.AdvanceTo(raw.back().t);
+    ReportSlices(on_slice);
+  }
 }
 
 void Pipeline::Finish(const SliceCallback& on_slice) {

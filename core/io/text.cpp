@@ -16,9 +16,11 @@ namespace {
 const char* ParseSecondsToMicros(const char* p, const char* end, int64_t& us) {
   int64_t whole = 0;
   const char* start = p;
+  // The largest whole seconds whose microseconds, plus one for rounding, fit in int64.
+  constexpr int64_t kMaxWhole = (INT64_MAX - 1'000'000) / 1'000'000;
   while (p < end && *p >= '0' && *p <= '9') {
-    if (whole > 9'000'000'000'000) return nullptr;  // beyond int64 microseconds
     whole = whole * 10 + (*p - '0');
+    if (whole > kMaxWhole) return nullptr;
     ++p;
   }
   int64_t frac = 0;
@@ -136,14 +138,19 @@ class TextWriter final : public EventWriter {
 
   void Close() override {
     if (file_ == nullptr) return;
-    const bool ok = std::fflush(file_) == 0 && std::fclose(file_) == 0;
+    const bool flushed = std::fflush(file_) == 0;
+    const bool closed = std::fclose(file_) == 0;
     file_ = nullptr;
-    if (!ok) {
-      std::error_code ec;
+    std::error_code ec;
+    if (!flushed || !closed) {
       std::filesystem::remove(tmp_, ec);
       throw Error(path_.string() + ": write failed: " + std::strerror(errno));
     }
-    std::filesystem::rename(tmp_, path_);
+    std::filesystem::rename(tmp_, path_, ec);
+    if (ec) {
+      std::filesystem::remove(tmp_, ec);
+      throw Error(path_.string() + ": cannot rename the finished file into place");
+    }
   }
 
  private:

@@ -174,6 +174,30 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.output.find("filter.window"), std::string::npos) << run.output;
 
+  std::ofstream(yaml, std::ios::trunc) << "slicer:\n  events_per_slice: 4294968296\n";
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("params.yaml:2:21: slicer.events_per_slice: expected an integer in "
+                            "0..4294967295"),
+            std::string::npos)
+      << run.output;
+
+  std::ofstream(yaml, std::ios::trunc) << "detector: {velocity: fast}\n";
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("detector.velocity: expected one of"), std::string::npos) << run.output;
+
+  // Without corners the panels still come out (the corner panel is empty).
+  std::ofstream(yaml, std::ios::trunc) << "detect_corners: false\n";
+  const fs::path no_corners = Out("process-no-corners");
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               no_corners.string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_TRUE(fs::exists(no_corners / "panels.png"));
+  EXPECT_EQ(fs::file_size(no_corners / "corners.txt"), 0u);
+
   // A valid file changes the effective parameters written to summary.json.
   std::ofstream(yaml, std::ios::trunc)
       << "filter: {k: 3, dt_us: 4000}\ncorners: {score: corrected}\n";

@@ -128,6 +128,14 @@ TEST(TextIoTest, ErrorsNameFileAndLine) {
   }
 }
 
+TEST(TextIoTest, TimesBeyondInt64MicrosecondsAreAnError) {
+  // 9.3e12 s is 9.3e18 us, beyond int64; the largest accepted second count is 9223372036853.
+  const auto path = TempFile("huge.txt", "9300000000000 1 1 1\n");
+  EXPECT_THROW(ReadAllEvents(path), FormatError);
+  const auto ok = TempFile("big.txt", "9223372036853.999999 1 1 1\n");
+  EXPECT_EQ(ReadAllEvents(ok).at(0).t, 9223372036853999999);
+}
+
 TEST(TextIoTest, OffSensorEventIsAnError) {
   const auto path = TempFile("off.txt", "0.1 240 2 1\n");
   EXPECT_THROW(ReadAllEvents(path), FormatError);

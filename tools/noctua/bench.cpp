@@ -17,7 +17,7 @@ void AddBenchCommand(CLI::App& app) {
   struct Options {
     std::string filter = ".";
     std::filesystem::path out = "results/bench";
-    std::string min_time = "0.5";
+    double min_time = 0.5;
     int repetitions = 1;
   };
   auto opts = std::make_shared<Options>();
@@ -25,6 +25,7 @@ void AddBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--out", opts->out, "Folder for bench.json")->capture_default_str();
   cmd->add_option("--min-time", opts->min_time, "Minimum seconds per benchmark")
+      ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
   cmd->add_option("--repetitions", opts->repetitions, "Repetitions of each benchmark")
       ->check(CLI::Range(1, 100))
@@ -36,7 +37,7 @@ void AddBenchCommand(CLI::App& app) {
     std::vector<std::string> args = {
         "noctua bench",
         "--benchmark_filter=" + opts->filter,
-        "--benchmark_min_time=" + opts->min_time,
+        "--benchmark_min_time=" + std::to_string(opts->min_time),
         "--benchmark_repetitions=" + std::to_string(opts->repetitions),
         "--benchmark_out=" + tmp.string(),
         "--benchmark_out_format=json",
@@ -48,7 +49,11 @@ void AddBenchCommand(CLI::App& app) {
     benchmark::Initialize(&argc, argv.data());
     const std::size_t ran = benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
-    NOCTUA_THROW_UNLESS(ran > 0, "bench: no benchmark matches --filter '" << opts->filter << "'");
+    if (ran == 0) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw Error("bench: no benchmark matches --filter '" + opts->filter + "'");
+    }
     std::filesystem::rename(tmp, json);
   });
 }

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -56,16 +57,20 @@ void VisitFields(HoughDetector::Params& p, V& v) {
   v("min_object_events", p.min_object_events);
   v("grow", p.grow);
   v("grow_min_cell_events", p.grow_min_cell_events);
+  v("coherent_min_cell_inliers", p.coherent_min_cell_inliers);
+  v("min_cell_density", p.min_cell_density);
   v("max_objects", p.max_objects);
   v("max_rounds", p.max_rounds);
   v("merge_fragments", p.merge_fragments);
   v("merge_angle_deg", p.merge_angle_deg);
   v("merge_speed_ratio", p.merge_speed_ratio);
   v("merge_gap_px", p.merge_gap_px);
+  v("merge_polarity_purity", p.merge_polarity_purity);
   v("velocity", p.velocity);
   v("flow_samples", p.flow_samples);
   v("flow_radius_px", p.flow_radius_px);
   v("flow_min_neighbours", p.flow_min_neighbours);
+  v("flow_normal_reach_px", p.flow_normal_reach_px);
   v("seed", p.seed);
 }
 
@@ -76,6 +81,7 @@ void VisitFields(LcHarris::Params& p, V& v) {
   v("score", p.score);
   v("threshold", p.threshold);
   v("corrected_k", p.corrected_k);
+  v("corrected_max_transitions", p.corrected_max_transitions);
   v("per_polarity", p.per_polarity);
 }
 
@@ -131,7 +137,7 @@ class YamlReader {
     const YAML::Node value = node_[name];
     if (!value) return;
     try {
-      Assign(value, field);
+      Assign(value, field, name);
     } catch (const YAML::BadConversion&) {
       Fail(value, std::string("expected ") + TypeName<T>() + ", got '" + Scalar(value) + "'", name);
     }
@@ -171,7 +177,7 @@ class YamlReader {
   }
 
   template <class T>
-  void Assign(const YAML::Node& value, T& field) {
+  void Assign(const YAML::Node& value, T& field, const std::string& name) {
     if constexpr (std::is_same_v<T, VelocityMethod> || std::is_same_v<T, LcScore>) {
       const auto& names = [] {
         if constexpr (std::is_same_v<T, VelocityMethod>) {
@@ -182,7 +188,9 @@ class YamlReader {
       }();
       const std::string s = value.as<std::string>();
       const auto it = names.find(s);
-      if (it == names.end()) Fail(value, "expected one of " + Choices(names) + ", got '" + s + "'");
+      if (it == names.end()) {
+        Fail(value, "expected one of " + Choices(names) + ", got '" + s + "'", name);
+      }
       field = it->second;
     } else if constexpr (std::is_same_v<T, std::optional<double>>) {
       if (value.IsNull()) {
@@ -192,7 +200,12 @@ class YamlReader {
       }
     } else if constexpr (std::is_unsigned_v<T> && !std::is_same_v<T, bool>) {
       const auto v = value.as<long long>();
-      if (v < 0) Fail(value, "expected a non-negative integer, got " + std::to_string(v));
+      if (v < 0 || static_cast<unsigned long long>(v) > std::numeric_limits<T>::max()) {
+        Fail(value,
+             "expected an integer in 0.." + std::to_string(std::numeric_limits<T>::max()) +
+                 ", got " + std::to_string(v),
+             name);
+      }
       field = static_cast<T>(v);
     } else {
       field = value.as<T>();

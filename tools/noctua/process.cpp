@@ -113,11 +113,22 @@ void RunProcess(const ProcessOptions& opts) {
   auto corner_writer = io::CreateEventWriter(out / "corners.txt", io::Format::kText, res);
   const int scale = res.width <= 400 ? 2 : 1;
   std::unique_ptr<cv::VideoWriter> video;
-  std::filesystem::path video_tmp = out / "panels.partial.mp4";
+  const std::string pid = std::to_string(::getpid());
+  const std::filesystem::path video_tmp = out / ("panels.partial-" + pid + ".mp4");
+  // Removes the temporaries of an interrupted run; renamed files are gone from these paths.
+  struct TempCleanup {
+    std::vector<std::filesystem::path> paths;
+    ~TempCleanup() {
+      std::error_code ec;
+      for (const auto& p : paths) std::filesystem::remove(p, ec);
+    }
+  } cleanup{{video_tmp, out / ("panels.partial-" + pid + ".png")}};
   PanelRenderer frame(res, scale);
   const auto frame_us = static_cast<int64_t>(opts.frame_ms * 1000.0);
   int64_t frame_begin = INT64_MIN;
   std::vector<Object> last_objects;
+  std::vector<std::pair<int64_t, std::vector<Object>>> slice_objects;  // (t_end, objects)
+  std::size_t next_slice_objects = 0;
   auto emit_frame = [&](int64_t t_begin) {
     frame.SetObjects(last_objects);
     const cv::Mat img = frame.Render(opts.input.filename().string() +
@@ -135,6 +146,7 @@ void RunProcess(const ProcessOptions& opts) {
 
   struct Best {
     uint64_t object_events = 0;
+    std::size_t events = 0;
     int64_t t_begin = 0;
     int64_t t_end = -1;
     std::vector<Object> objects;
@@ -165,10 +177,12 @@ void RunProcess(const ProcessOptions& opts) {
                                           {"objects", objects}}
                                .dump()
                         << "\n";
-    if (object_events > best.object_events) {
-      best = {object_events, r.slice.t_begin_us, r.slice.t_end_us, r.objects};
+    // The panel window: the slice with the most object events, else the largest slice.
+    if (object_events > best.object_events ||
+        (best.object_events == 0 && events.size() > best.events)) {
+      best = {object_events, events.size(), r.slice.t_begin_us, r.slice.t_end_us, r.objects};
     }
-    last_objects = r.objects;
+    if (opts.video) slice_objects.emplace_back(r.slice.t_end_us, r.objects);
   };
   while (true) {
     chunk.clear();
@@ -194,10 +208,18 @@ void RunProcess(const ProcessOptions& opts) {
         frame.AddFiltered(take(filtered, fi));
         frame.AddCorners(take(corners, ci));
         if (ri == chunk.size()) break;
+        // The objects shown are those of the latest slice closed by the frame's end.
+        while (next_slice_objects < slice_objects.size() &&
+               slice_objects[next_slice_objects].first <= frame_end) {
+          last_objects = slice_objects[next_slice_objects++].second;
+        }
         emit_frame(frame_begin);
         frame_begin = frame_end;
       }
     }
+    slice_objects.erase(slice_objects.begin(),
+                        slice_objects.begin() + static_cast<long>(next_slice_objects));
+    next_slice_objects = 0;
     const auto now = Clock::now();
     if (!opts.quiet && now - last_progress > std::chrono::seconds(1)) {
       std::cerr << "process: " << events_in << " events, t = " << chunk.back().t / 1000 << " ms\r"
@@ -206,7 +228,10 @@ void RunProcess(const ProcessOptions& opts) {
     }
   }
   pipeline.Finish(on_slice);
-  if (opts.video && frame_begin != INT64_MIN) emit_frame(frame_begin);
+  if (opts.video && frame_begin != INT64_MIN) {
+    if (!slice_objects.empty()) last_objects = slice_objects.back().second;
+    emit_frame(frame_begin);
+  }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   corner_writer->Close();
   detections.Commit();
@@ -220,8 +245,9 @@ void RunProcess(const ProcessOptions& opts) {
   {
     auto again = io::OpenEvents(opts.input, reader_options);
     Pipeline replay(res, params);
-    const int64_t t0 = best.t_end >= 0 ? best.t_begin : INT64_MIN;
-    const int64_t t1 = best.t_end >= 0 ? best.t_end : INT64_MAX;
+    // With no slice at all (an empty recording) the window [0, -1] holds no event.
+    const int64_t t0 = best.t_begin;
+    const int64_t t1 = best.t_end;
     while (true) {
       chunk.clear();
       if (again->Read(chunk, kChunk) == 0) break;
@@ -233,21 +259,22 @@ void RunProcess(const ProcessOptions& opts) {
                                         [](const Event& e, int64_t t) { return e.t < t; });
         const auto e =
             std::upper_bound(b, v.end(), t1, [](int64_t t, const Event& ev) { return t < ev.t; });
-        return EventSpan(&*b, static_cast<std::size_t>(e - b));
+        return EventSpan(v).subspan(static_cast<std::size_t>(b - v.begin()),
+                                    static_cast<std::size_t>(e - b));
       };
       if (!chunk.empty() && chunk.front().t <= t1 && chunk.back().t >= t0) {
         panels.AddRaw(window(chunk));
         panels.AddFiltered(window(filtered));
         panels.AddCorners(window(corners));
       }
-      if (chunk.back().t > t1) break;
+      if (chunk.back().t > t1) break;  // past the window: the rest is not needed
     }
     panels.SetObjects(best.objects);
     char caption[160];
     std::snprintf(caption, sizeof caption, "%s  window %.3f .. %.3f ms",
                   opts.input.filename().c_str(), static_cast<double>(best.t_begin) / 1000.0,
                   static_cast<double>(best.t_end) / 1000.0);
-    const std::filesystem::path png_tmp = out / "panels.partial.png";
+    const std::filesystem::path& png_tmp = cleanup.paths[1];
     NOCTUA_THROW_UNLESS(cv::imwrite(png_tmp.string(), panels.Render(caption)),
                         out.string() << ": cannot write panels.png");
     std::filesystem::rename(png_tmp, out / "panels.png");
@@ -310,7 +337,7 @@ void AddProcessCommand(CLI::App& app) {
   cmd->add_option("--format", opts->format, "Force the input format instead of detecting it");
   cmd->add_flag("--video", opts->video, "Also write panels.mp4 over the whole recording");
   cmd->add_option("--frame-ms", opts->frame_ms, "Sensor time per video frame")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1.0, 3600e3))
       ->capture_default_str();
   cmd->add_flag("--quiet", opts->quiet, "No progress on stderr");
   cmd->callback([opts] { RunProcess(*opts); });
