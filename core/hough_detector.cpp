@@ -544,17 +544,12 @@ void HoughDetector::CoherentInliers() {
     for (std::size_t q = 0; q < queue_.size(); ++q) {
       const uint32_t c = queue_[q];
       count += cell_count_[c];
-      const int cx = static_cast<int>(c % static_cast<uint32_t>(grid_w_));
-      const int cy = static_cast<int>(c / static_cast<uint32_t>(grid_w_));
-      for (int y = std::max(0, cy - 1); y <= std::min(grid_h_ - 1, cy + 1); ++y) {
-        for (int x = std::max(0, cx - 1); x <= std::min(grid_w_ - 1, cx + 1); ++x) {
-          const uint32_t nb = CellOf(x, y);
-          if (cell_stamp_[nb] == stamp && cell_comp_[nb] == -1) {
-            cell_comp_[nb] = id;
-            queue_.push_back(nb);
-          }
+      ForEachCellAround(c, [&](uint32_t nb) {
+        if (cell_stamp_[nb] == stamp && cell_comp_[nb] == -1) {
+          cell_comp_[nb] = id;
+          queue_.push_back(nb);
         }
-      }
+      });
     }
     if (count > best_count) {
       best_count = count;
@@ -600,17 +595,12 @@ void HoughDetector::RefinePlane(Plane& plane) {
     const std::size_t core = cells_.size();
     for (std::size_t k = 0; k < core; ++k) {
       const uint32_t c = cells_[k];
-      const int cx = static_cast<int>(c % static_cast<uint32_t>(grid_w_));
-      const int cy = static_cast<int>(c / static_cast<uint32_t>(grid_w_));
-      for (int y = std::max(0, cy - 1); y <= std::min(grid_h_ - 1, cy + 1); ++y) {
-        for (int x = std::max(0, cx - 1); x <= std::min(grid_w_ - 1, cx + 1); ++x) {
-          const uint32_t nb = CellOf(x, y);
-          if (cell_stamp_[nb] != stamp) {
-            cell_stamp_[nb] = stamp;
-            cells_.push_back(nb);
-          }
+      ForEachCellAround(c, [&](uint32_t nb) {
+        if (cell_stamp_[nb] != stamp) {
+          cell_stamp_[nb] = stamp;
+          cells_.push_back(nb);
         }
-      }
+      });
     }
     cand_next_.clear();
     for (const uint32_t c : cells_) {
@@ -637,17 +627,12 @@ void HoughDetector::Grow(int32_t label) {
   }
   for (std::size_t q = 0; q < queue_.size(); ++q) {
     const uint32_t c = queue_[q];
-    const int cx = static_cast<int>(c % static_cast<uint32_t>(grid_w_));
-    const int cy = static_cast<int>(c / static_cast<uint32_t>(grid_w_));
-    for (int y = std::max(0, cy - 1); y <= std::min(grid_h_ - 1, cy + 1); ++y) {
-      for (int x = std::max(0, cx - 1); x <= std::min(grid_w_ - 1, cx + 1); ++x) {
-        const uint32_t nb = CellOf(x, y);
-        if (cell_stamp_[nb] != stamp && cell_active_[nb] >= params_.grow_min_cell_events) {
-          cell_stamp_[nb] = stamp;
-          queue_.push_back(nb);
-        }
+    ForEachCellAround(c, [&](uint32_t nb) {
+      if (cell_stamp_[nb] != stamp && cell_active_[nb] >= params_.grow_min_cell_events) {
+        cell_stamp_[nb] = stamp;
+        queue_.push_back(nb);
       }
-    }
+    });
   }
   members_.clear();
   for (const uint32_t c : queue_) {

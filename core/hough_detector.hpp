@@ -51,6 +51,7 @@
 /// result does not depend on earlier slices. Buffers are reserved up front and reused.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -228,6 +229,15 @@ class HoughDetector {
   void Deactivate(std::span<const uint32_t> events);
   std::size_t OccupiedCells(std::span<const uint32_t> events);
   uint32_t NextStamp();
+  /// Calls f with each grid cell of the 3x3 block around cell c (c included), inside the grid.
+  template <class F>
+  void ForEachCellAround(uint32_t c, F&& f) const {
+    const int cx = static_cast<int>(c % static_cast<uint32_t>(grid_w_));
+    const int cy = static_cast<int>(c / static_cast<uint32_t>(grid_w_));
+    for (int y = std::max(0, cy - 1); y <= std::min(grid_h_ - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(grid_w_ - 1, cx + 1); ++x) f(CellOf(x, y));
+    }
+  }
   [[nodiscard]] uint32_t CellOf(int cx, int cy) const {
     return static_cast<uint32_t>(cy * grid_w_ + cx);
   }
