@@ -233,12 +233,7 @@ void RunProcess(const ProcessOptions& opts) {
     emit_frame(frame_begin);
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  corner_writer->Close();
-  detections.Commit();
-  if (video) {
-    video->release();
-    std::filesystem::rename(video_tmp, out / "panels.mp4");
-  }
+  if (video) video->release();
 
   // Pass 2: the same deterministic run again, keeping the events of the panel window.
   PanelRenderer panels(res, scale);
@@ -277,7 +272,6 @@ void RunProcess(const ProcessOptions& opts) {
     const std::filesystem::path& png_tmp = cleanup.paths[1];
     NOCTUA_THROW_UNLESS(cv::imwrite(png_tmp.string(), panels.Render(caption)),
                         out.string() << ": cannot write panels.png");
-    std::filesystem::rename(png_tmp, out / "panels.png");
   }
 
   const PipelineCounters c = pipeline.counters();
@@ -311,6 +305,11 @@ void RunProcess(const ProcessOptions& opts) {
   };
   if (video) summary["outputs"].push_back("panels.mp4");
   summary.erase("time_span_us");
+  // Every output is put in place only once all of them are complete.
+  corner_writer->Close();
+  detections.Commit();
+  if (video) std::filesystem::rename(video_tmp, out / "panels.mp4");
+  std::filesystem::rename(cleanup.paths[1], out / "panels.png");
   WriteFileAtomic(out / "summary.json", summary.dump(2) + "\n");
   if (!opts.quiet) std::cerr << std::string(60, ' ') << "\r";
   std::printf(
