@@ -73,12 +73,14 @@ void Pipeline::ReportSlices(const SliceCallback& on_slice) {
     const double latency = Seconds(start, Clock::now());
     report_.slice = slice;
     report_.latency_seconds = latency;
-    // Corner events up to the slice's end belong to it (and to earlier, already reported ones).
+    // The corner events are a subsequence of the filtered stream, which the slices partition in
+    // order: walking both together assigns each corner to the slice holding its event.
     uint64_t n = 0;
-    while (corner_cursor_ < corner_events_.size() &&
-           corner_events_[corner_cursor_].t <= slice.t_end_us) {
-      ++corner_cursor_;
-      ++n;
+    for (const Event& e : events) {
+      if (corner_cursor_ < corner_events_.size() && corner_events_[corner_cursor_] == e) {
+        ++corner_cursor_;
+        ++n;
+      }
     }
     report_.corners = n;
     ++counters_.slices;

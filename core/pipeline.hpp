@@ -33,7 +33,7 @@ struct PipelineParams {
 struct SliceReport {
   Slice slice;
   std::vector<Object> objects;
-  uint64_t corners = 0;          ///< Corner events with t in [t_begin, t_end].
+  uint64_t corners = 0;          ///< Corner events among the slice's events.
   double latency_seconds = 0.0;  ///< From the slice's closure to its objects.
 };
 

@@ -70,11 +70,14 @@ TEST(ProcessCliTest, WritesConsistentOutputs) {
   const auto lines = Lines(out / "detections.jsonl");
   ASSERT_EQ(lines.size(), summary["slices"].get<std::size_t>());
   uint64_t sliced = 0;
+  uint64_t slice_corners = 0;
   uint64_t objects = 0;
   int64_t previous_end = INT64_MIN;
   for (const auto& line : lines) {
     const auto slice = nlohmann::json::parse(line);
     sliced += slice["events"].get<uint64_t>();
+    slice_corners += slice["corners"].get<uint64_t>();
+    EXPECT_LE(slice["corners"].get<uint64_t>(), slice["events"].get<uint64_t>());
     objects += slice["objects"].size();
     EXPECT_GE(slice["t_begin_us"].get<int64_t>(), previous_end);
     EXPECT_GE(slice["t_end_us"].get<int64_t>(), slice["t_begin_us"].get<int64_t>());
@@ -94,6 +97,7 @@ TEST(ProcessCliTest, WritesConsistentOutputs) {
   // The corner events are a readable event file, a subset of the input in time order.
   const auto corners = io::ReadAllEvents(out / "corners.txt");
   EXPECT_EQ(corners.size(), summary["corners"].get<std::size_t>());
+  EXPECT_EQ(slice_corners, corners.size()) << "every corner event belongs to exactly one slice";
   EXPECT_TRUE(std::is_sorted(corners.begin(), corners.end(),
                              [](const Event& a, const Event& b) { return a.t < b.t; }));
 
