@@ -604,12 +604,10 @@ void HoughDetector::RefinePlane(Plane& plane) {
     }
     cand_next_.clear();
     for (const uint32_t c : cells_) {
-      for (uint32_t k = cell_start_[2 * c]; k < cell_start_[2 * c + 2]; ++k) {
-        const uint32_t i = order_[k];
-        if (active_[i] == 0) continue;
+      ForEachActiveEventIn(c, [&](uint32_t i) {
         const double d = n.x() * px_[i] + n.y() * py_[i] + n.z() * pt_[i] - plane.rho;
         if (std::abs(d) <= params_.inlier_tol_px) cand_next_.push_back(i);
-      }
+      });
     }
     cand_.swap(cand_next_);
   }
@@ -636,12 +634,10 @@ void HoughDetector::Grow(int32_t label) {
   }
   members_.clear();
   for (const uint32_t c : queue_) {
-    for (uint32_t k = cell_start_[2 * c]; k < cell_start_[2 * c + 2]; ++k) {
-      const uint32_t i = order_[k];
-      if (active_[i] == 0) continue;
+    ForEachActiveEventIn(c, [&](uint32_t i) {
       obj_of_[i] = label;
       members_.push_back(i);
-    }
+    });
   }
 }
 

@@ -238,6 +238,14 @@ class HoughDetector {
       for (int x = std::max(0, cx - 1); x <= std::min(grid_w_ - 1, cx + 1); ++x) f(CellOf(x, y));
     }
   }
+  /// Calls f with the index of each still active event of grid cell c.
+  template <class F>
+  void ForEachActiveEventIn(uint32_t c, F&& f) const {
+    for (uint32_t k = cell_start_[2 * c]; k < cell_start_[2 * c + 2]; ++k) {
+      const uint32_t i = order_[k];
+      if (active_[i] != 0) f(i);
+    }
+  }
   [[nodiscard]] uint32_t CellOf(int cx, int cy) const {
     return static_cast<uint32_t>(cy * grid_w_ + cx);
   }
