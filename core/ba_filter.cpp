@@ -1,10 +1,10 @@
 #include "core/ba_filter.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
 
 #include "core/check.hpp"
+#include "core/timing.hpp"
 
 namespace noctua {
 
@@ -50,20 +50,6 @@ void CorrelationFilter::Rebase(int64_t new_base) noexcept {
   base_us_ = new_base;
 }
 
-int32_t CorrelationFilter::Relative(int64_t t) noexcept {
-  if (!has_base_) {
-    base_us_ = t;
-    has_base_ = true;
-  }
-  int64_t rel = t - base_us_;
-  if (rel >= (int64_t{1} << 30)) {
-    Rebase(t);
-    rel = 0;
-  }
-  // An event older than the base (out of order input) is clamped to it.
-  return rel < 0 ? 0 : static_cast<int32_t>(rel);
-}
-
 namespace {
 
 using V4 = int32_t __attribute__((vector_size(16)));
@@ -99,75 +85,101 @@ inline int CountRecent(const int32_t* row, int stride, int32_t threshold) noexce
 
 }  // namespace
 
-template <int kRadius>
-bool CorrelationFilter::AcceptFixed(const Event& e) noexcept {
-  constexpr int kSide = 2 * kRadius + 1;
-  const int32_t t = Relative(e.t);
-  std::vector<int32_t>& surface = surface_[params_.polarity_aware && e.on ? 1 : 0];
-  int32_t* centre = surface.data() + (e.y + kRadius) * stride_ + (e.x + kRadius);
-  const int32_t threshold = t - dt_;
-  const bool first = *centre == kNever;
-  int count = CountRecent<kSide>(centre - kRadius * stride_ - kRadius, stride_, threshold);
-  count -= *centre >= threshold ? 1 : 0;
-  *centre = t;
-  return count >= params_.k || (first && params_.first_event_passes);
+template <int kRadius, typename Sink>
+void CorrelationFilter::Scan(EventSpan in, Sink&& sink) noexcept {
+  if (in.empty()) return;
+  if (!has_base_) {
+    base_us_ = in.front().t;
+    has_base_ = true;
+  }
+  const int radius = kRadius > 0 ? kRadius : radius_;
+  const int side = 2 * radius + 1;
+  const int stride = stride_;
+  const int32_t dt = dt_;
+  const int k = params_.k;
+  const bool first_passes = params_.first_event_passes;
+  int32_t* const off_surface = surface_[0].data();
+  int32_t* const on_surface = params_.polarity_aware ? surface_[1].data() : off_surface;
+  int64_t base = base_us_;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const Event& e = in[i];
+    int64_t rel = e.t - base;
+    if (rel >= (int64_t{1} << 30)) [[unlikely]] {
+      Rebase(e.t);
+      base = base_us_;
+      rel = 0;
+    }
+    // An event older than the base (out of order input) is clamped to it.
+    const int32_t t = rel < 0 ? 0 : static_cast<int32_t>(rel);
+    int32_t* centre = (e.on ? on_surface : off_surface) + (e.y + radius) * stride + (e.x + radius);
+    const int32_t threshold = t - dt;
+    const bool first = *centre == kNever;
+    const int32_t* corner = centre - radius * stride - radius;
+    int count = 0;
+    if constexpr (kRadius > 0) {
+      count = CountRecent<2 * kRadius + 1>(corner, stride, threshold);
+    } else {
+      for (int r = 0; r < side; ++r, corner += stride) {
+        for (int c = 0; c < side; ++c) count += corner[c] >= threshold ? 1 : 0;
+      }
+    }
+    count -= *centre >= threshold ? 1 : 0;
+    *centre = t;
+    sink(i, count >= k || (first && first_passes));
+  }
 }
 
-bool CorrelationFilter::AcceptGeneric(const Event& e) noexcept {
-  const int32_t t = Relative(e.t);
-  std::vector<int32_t>& surface = surface_[params_.polarity_aware && e.on ? 1 : 0];
-  int32_t* centre = surface.data() + (e.y + radius_) * stride_ + (e.x + radius_);
-  const int32_t threshold = t - dt_;
-  const bool first = *centre == kNever;
-  const int side = 2 * radius_ + 1;
-  int count = 0;
-  const int32_t* row = centre - radius_ * stride_ - radius_;
-  for (int r = 0; r < side; ++r, row += stride_) {
-    for (int c = 0; c < side; ++c) count += row[c] >= threshold ? 1 : 0;
+template <typename Sink>
+void CorrelationFilter::Dispatch(EventSpan in, Sink&& sink) noexcept {
+  switch (radius_) {
+    case 1:
+      Scan<1>(in, sink);
+      break;
+    case 4:
+      Scan<4>(in, sink);
+      break;
+    default:
+      Scan<0>(in, sink);
+      break;
   }
-  count -= *centre >= threshold ? 1 : 0;
-  *centre = t;
-  return count >= params_.k || (first && params_.first_event_passes);
+  counters_.events_in += in.size();
 }
 
 bool CorrelationFilter::Accept(const Event& e) noexcept {
-  switch (radius_) {
-    case 1:
-      return AcceptFixed<1>(e);
-    case 4:
-      return AcceptFixed<4>(e);
-    default:
-      return AcceptGeneric(e);
-  }
+  bool passes = false;
+  Dispatch(EventSpan(&e, 1), [&passes](std::size_t, bool pass) { passes = pass; });
+  counters_.events_out += passes ? 1 : 0;
+  return passes;
 }
-
-namespace {
-template <typename Sink>
-void Run(CorrelationFilter& filter, EventSpan in, StageCounters& counters, Sink&& sink) {
-  const auto start = std::chrono::steady_clock::now();
-  uint64_t kept = 0;
-  for (const Event& e : in) {
-    const bool pass = filter.Accept(e);
-    kept += pass ? 1 : 0;
-    sink(e, pass);
-  }
-  counters.events_in += in.size();
-  counters.events_out += kept;
-  counters.seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-}  // namespace
 
 void CorrelationFilter::Process(EventSpan in, std::vector<Event>& out) {
-  Run(*this, in, counters_, [&out](const Event& e, bool pass) {
-    if (pass) out.push_back(e);
+  // Every event is written at the end and the end advanced by its decision: no branch on the
+  // decision, whose pattern on a noisy night (half the events pass) no predictor can learn.
+  const auto start = SteadyClock::now();
+  const std::size_t old_size = out.size();
+  out.resize(old_size + in.size());
+  Event* const dst = out.data() + old_size;
+  std::size_t kept = 0;
+  Dispatch(in, [&](std::size_t i, bool pass) {
+    dst[kept] = in[i];
+    kept += pass ? 1 : 0;
   });
+  out.resize(old_size + kept);
+  counters_.events_out += kept;
+  counters_.seconds += SecondsSince(start);
 }
 
 void CorrelationFilter::Classify(EventSpan in, std::vector<uint8_t>& keep) {
+  const auto start = SteadyClock::now();
   keep.resize(in.size());
-  std::size_t i = 0;
-  Run(*this, in, counters_, [&keep, &i](const Event&, bool pass) { keep[i++] = pass ? 1 : 0; });
+  uint8_t* const dst = keep.data();
+  uint64_t kept = 0;
+  Dispatch(in, [&](std::size_t i, bool pass) {
+    dst[i] = pass ? 1 : 0;
+    kept += pass ? 1 : 0;
+  });
+  counters_.events_out += kept;
+  counters_.seconds += SecondsSince(start);
 }
 
 std::string CorrelationFilter::Name() const {

@@ -61,11 +61,13 @@ class CorrelationFilter {
  private:
   static constexpr int32_t kNever = INT32_MIN / 2;
 
-  template <int kRadius>
-  bool AcceptFixed(const Event& e) noexcept;
-  bool AcceptGeneric(const Event& e) noexcept;
-  /// Maps e.t to the surface's int32 time base, shifting the base when the range nears overflow.
-  int32_t Relative(int64_t t) noexcept;
+  /// Runs the filter over in, calling sink(i, passes) for each event; kRadius 0 reads the
+  /// radius at run time. The surfaces, the time base and the parameters are held in locals for
+  /// the whole span.
+  template <int kRadius, typename Sink>
+  void Scan(EventSpan in, Sink&& sink) noexcept;
+  template <typename Sink>
+  void Dispatch(EventSpan in, Sink&& sink) noexcept;
   void Rebase(int64_t new_base) noexcept;
 
   Resolution resolution_;

@@ -138,6 +138,37 @@ TEST(BaFilterTest, MatchesTheReferenceDefinition) {
   }
 }
 
+// Process and Classify run their own loops (branch-free output); they must decide as Accept does.
+TEST(BaFilterTest, ProcessAndClassifyDecideAsTheReference) {
+  const std::vector<Params> configs = {{9, 4, 5000, true, false},
+                                       {9, 2, 5000, false, true},
+                                       {3, 2, 10000, false, false},
+                                       {7, 3, 8000, true, false}};
+  const auto events = RandomClusteredEvents(13, 30000, kDavis240, 40);
+  for (const Params& p : configs) {
+    ReferenceFilter ref(kDavis240, p);
+    std::vector<Event> expected_kept;
+    std::vector<uint8_t> expected_keep;
+    for (const Event& e : events) {
+      const bool pass = ref.Accept(e);
+      expected_keep.push_back(pass ? 1 : 0);
+      if (pass) expected_kept.push_back(e);
+    }
+    CorrelationFilter processed(kDavis240, p);
+    std::vector<Event> kept = {Event{-1, 0, 0, false}};  // what was there stays in front
+    processed.Process(events, kept);
+    ASSERT_EQ(kept.size(), expected_kept.size() + 1) << processed.Name();
+    EXPECT_EQ(kept.front().t, -1);
+    EXPECT_TRUE(std::equal(kept.begin() + 1, kept.end(), expected_kept.begin()))
+        << processed.Name();
+    EXPECT_EQ(processed.counters().events_out, expected_kept.size());
+    CorrelationFilter classified(kDavis240, p);
+    std::vector<uint8_t> keep;
+    classified.Classify(events, keep);
+    EXPECT_EQ(keep, expected_keep) << classified.Name();
+  }
+}
+
 TEST(BaFilterTest, LongRecordingsRebaseTheSurface) {
   // Bursts 10 minutes apart cross the int32 time range of the surface several times.
   std::vector<Event> events;
@@ -152,7 +183,15 @@ TEST(BaFilterTest, LongRecordingsRebaseTheSurface) {
   const Params p{9, 2, 2000, false, false};
   CorrelationFilter fast(kDavis240, p);
   ReferenceFilter ref(kDavis240, p);
-  for (const Event& e : events) ASSERT_EQ(fast.Accept(e), ref.Accept(e)) << e.t;
+  std::vector<uint8_t> expected;
+  for (const Event& e : events) {
+    expected.push_back(ref.Accept(e) ? 1 : 0);
+    ASSERT_EQ(fast.Accept(e), expected.back() == 1) << e.t;
+  }
+  CorrelationFilter classified(kDavis240, p);
+  std::vector<uint8_t> keep;
+  classified.Classify(events, keep);
+  EXPECT_EQ(keep, expected);
 }
 
 TEST(BaFilterTest, OutputIsASortedSubsetAndBatchInvariant) {
