@@ -93,6 +93,9 @@ void HoughDetector::Params::Validate() const {
   NOCTUA_THROW_UNLESS(
       p.max_rounds >= 1 && p.max_rounds <= 1024,
       "HoughDetector::Params.max_rounds = " << p.max_rounds << ": expected in [1, 1024]");
+  NOCTUA_THROW_UNLESS(p.max_dropped_in_a_row >= 1 && p.max_dropped_in_a_row <= 1024,
+                      "HoughDetector::Params.max_dropped_in_a_row = " << p.max_dropped_in_a_row
+                                                                      << ": expected in [1, 1024]");
   NOCTUA_THROW_UNLESS(
       p.merge_angle_deg >= 0.0 && p.merge_angle_deg <= 180.0,
       "HoughDetector::Params.merge_angle_deg = " << p.merge_angle_deg << ": expected in [0, 180]");
@@ -159,6 +162,8 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   flow_nx_.reserve(params_.flow_samples);
   flow_ny_.reserve(params_.flow_samples);
   flow_vn_.reserve(params_.flow_samples);
+  flow_start_.reserve(2 * static_cast<std::size_t>(params_.resolution.pixels()) + 1);
+  flow_points_.reserve(n);
 }
 
 uint32_t HoughDetector::NextStamp() {
@@ -672,28 +677,52 @@ void HoughDetector::SlopeOverTime(double& vx, double& vy) const {
   vy = cyt / ctt * per_ms;
 }
 
-bool HoughDetector::NormalFlow(int32_t label, double& vx, double& vy) {
+bool HoughDetector::NormalFlow(const Object& o, double& vx, double& vy) {
   const std::size_t m = members_.size();
   const std::size_t samples = std::min<std::size_t>(params_.flow_samples, m);
   const double stride = static_cast<double>(m) / static_cast<double>(samples);
   const double offset = rng_.Uniform() * stride;
   const int r = params_.flow_radius_px;
   const double reach = params_.flow_normal_reach_px;
-  const int cell = params_.cell_px;
   const double inv_s = 1.0 / params_.time_scale_px_per_ms;  // tau to ms
   const auto min_nb = static_cast<double>(params_.flow_min_neighbours);
   flow_nx_.clear();
   flow_ny_.clear();
   flow_vn_.clear();
-  // Visits the object's events of polarity pol within the pixel box [x0, x1] x [y0, y1].
+  // The object's events by (polarity, pixel of its box), counting-sorted (slice order kept
+  // within a pixel).
+  const int bx0 = o.x_min;
+  const int by0 = o.y_min;
+  const int bx1 = o.x_max;
+  const int by1 = o.y_max;
+  const auto bw = static_cast<std::size_t>(bx1 - bx0 + 1);
+  const std::size_t area = bw * static_cast<std::size_t>(by1 - by0 + 1);
+  auto key_of = [&](uint32_t i) {
+    return static_cast<std::size_t>(on_[i]) * area +
+           static_cast<std::size_t>(static_cast<int>(py_[i]) - by0) * bw +
+           static_cast<std::size_t>(static_cast<int>(px_[i]) - bx0);
+  };
+  flow_start_.assign(2 * area + 1, 0);
+  for (const uint32_t i : members_) ++flow_start_[key_of(i) + 1];
+  for (std::size_t k = 1; k < flow_start_.size(); ++k) flow_start_[k] += flow_start_[k - 1];
+  flow_points_.resize(m);
+  for (const uint32_t i : members_)
+    flow_points_[flow_start_[key_of(i)]++] = {px_[i], py_[i], pt_[i]};
+  // Each start was advanced to the next one's: shift back.
+  for (std::size_t k = flow_start_.size() - 1; k > 0; --k) flow_start_[k] = flow_start_[k - 1];
+  flow_start_[0] = 0;
+  // Visits the object's events of polarity pol within the pixel box [x0, x1] x [y0, y1]: one
+  // contiguous range per row.
   auto visit = [&](int x0, int x1, int y0, int y1, uint8_t pol, auto&& fn) {
-    for (int gy = std::max(0, y0 / cell); gy <= std::min(grid_h_ - 1, y1 / cell); ++gy) {
-      for (int gx = std::max(0, x0 / cell); gx <= std::min(grid_w_ - 1, x1 / cell); ++gx) {
-        const uint32_t key = 2 * CellOf(gx, gy) + pol;
-        for (uint32_t k = cell_start_[key]; k < cell_start_[key + 1]; ++k) {
-          const uint32_t e = order_[k];
-          if (obj_of_[e] == label) fn(e);
-        }
+    x0 = std::max(x0, bx0);
+    x1 = std::min(x1, bx1);
+    if (x0 > x1) return;
+    const std::size_t plane = static_cast<std::size_t>(pol) * area;
+    for (int y = std::max(y0, by0); y <= std::min(y1, by1); ++y) {
+      const std::size_t row = plane + static_cast<std::size_t>(y - by0) * bw;
+      const uint32_t end = flow_start_[row + static_cast<std::size_t>(x1 - bx0) + 1];
+      for (uint32_t k = flow_start_[row + static_cast<std::size_t>(x0 - bx0)]; k < end; ++k) {
+        fn(flow_points_[k]);
       }
     }
   };
@@ -708,11 +737,10 @@ bool HoughDetector::NormalFlow(int32_t label, double& vx, double& vy) {
     // from the spatial spread where the fit is ill-conditioned (a band thinner than the window).
     double n = 0.0, sx = 0.0, sy = 0.0, st = 0.0;
     double sxx = 0.0, sxy = 0.0, syy = 0.0, sxt = 0.0, syt = 0.0;
-    visit(x - r, x + r, y - r, y + r, pol, [&](uint32_t e) {
-      const double dx = px_[e] - px_[i];
-      const double dy = py_[e] - py_[i];
-      if (std::abs(dx) > r || std::abs(dy) > r) return;
-      const double dt = (pt_[e] - pt_[i]) * inv_s;  // ms
+    visit(x - r, x + r, y - r, y + r, pol, [&](const FlowPoint& e) {
+      const double dx = e.x - px_[i];
+      const double dy = e.y - py_[i];
+      const double dt = (e.t - pt_[i]) * inv_s;  // ms
       n += 1.0;
       sx += dx;
       sy += dy;
@@ -760,13 +788,13 @@ bool HoughDetector::NormalFlow(int32_t label, double& vx, double& vy) {
     double m2 = 0.0, su = 0.0, st2 = 0.0, sut = 0.0, stt = 0.0;
     visit(static_cast<int>(std::floor(x - ext_x)), static_cast<int>(std::ceil(x + ext_x)),
           static_cast<int>(std::floor(y - ext_y)), static_cast<int>(std::ceil(y + ext_y)), pol,
-          [&](uint32_t e) {
-            const double dx = px_[e] - px_[i];
-            const double dy = py_[e] - py_[i];
+          [&](const FlowPoint& e) {
+            const double dx = e.x - px_[i];
+            const double dy = e.y - py_[i];
             const double u = nx * dx + ny * dy;
             const double w = -ny * dx + nx * dy;
             if (std::abs(w) > r || std::abs(u) > reach) return;
-            const double dt = (pt_[e] - pt_[i]) * inv_s;
+            const double dt = (e.t - pt_[i]) * inv_s;
             m2 += 1.0;
             su += u;
             st2 += dt;
@@ -877,7 +905,7 @@ void HoughDetector::Describe(int32_t label, Object& o) {
   double vy = 0.0;
   switch (params_.velocity) {
     case VelocityMethod::kNormalFlow:
-      if (!NormalFlow(label, vx, vy)) {
+      if (!NormalFlow(o, vx, vy)) {
         ++counters_.flow_fallbacks;
         SlopeOverTime(vx, vy);
       }
@@ -985,9 +1013,12 @@ void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
   votes_.clear();
   rng_ = Rng(params_.seed ^ Mix64(static_cast<uint64_t>(t_ref_)), "hough/slice");
   int rounds = 0;
+  int dropped_in_a_row = 0;
   Plane plane;
-  while (static_cast<int>(out.size()) < params_.max_objects && rounds < params_.max_rounds) {
+  while (static_cast<int>(out.size()) < params_.max_objects && rounds < params_.max_rounds &&
+         dropped_in_a_row < params_.max_dropped_in_a_row) {
     ++rounds;
+    ++dropped_in_a_row;  // reset when the round yields an object
     if (!FindPlane(plane)) break;
     if (cand_.size() < params_.min_plane_inliers) {
       // Drop the plane's inliers and its votes, so the next round finds another peak.
@@ -1017,6 +1048,7 @@ void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
       continue;
     }
     Deactivate(members_);
+    dropped_in_a_row = 0;
     Object o;
     o.normal = plane.normal;
     o.rho = plane.rho;

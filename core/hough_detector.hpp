@@ -24,8 +24,8 @@
 ///     them that hold at least grow_min_cell_events active events (the whole outline, not only
 ///     the edge on the plane); otherwise it is the plane's inliers. An object below
 ///     min_object_events, or below min_cell_density events per occupied cell (shot noise), is
-///     dropped. Its events are removed and the search repeats, up to max_objects objects or
-///     max_rounds rounds.
+///     dropped. Its events are removed and the search repeats, up to max_objects objects,
+///     max_rounds rounds, or max_dropped_in_a_row dropped planes or objects in a row.
 /// With merge_fragments, two objects are merged when each is mostly of one polarity, opposite to
 /// the other's, their velocities agree and they face each other across a gap along the motion: a
 /// uniform shape moving along one axis fires only at its leading (ON for a bright shape) and
@@ -154,6 +154,9 @@ class HoughDetector {
     uint32_t grow_min_cell_events = 2;
     int max_objects = 8;
     int max_rounds = 16;
+    /// The search also ends after this many rounds in a row whose plane or object was dropped
+    /// (a scene whose remaining events form no object: a rotating camera's texture, noise).
+    int max_dropped_in_a_row = 4;
     /// Merge objects with compatible velocities facing each other along their motion.
     bool merge_fragments = true;
     double merge_angle_deg = 30.0;
@@ -223,7 +226,8 @@ class HoughDetector {
   void RefinePlane(Plane& plane);
   void Grow(int32_t label);
   void Describe(int32_t label, Object& o);
-  bool NormalFlow(int32_t label, double& vx, double& vy);
+  /// The velocity of o (its events in members_, its box set) from local normal flows.
+  bool NormalFlow(const Object& o, double& vx, double& vy);
   void SlopeOverTime(double& vx, double& vy) const;
   void Merge(std::vector<Object>& out);
   void Deactivate(std::span<const uint32_t> events);
@@ -287,6 +291,13 @@ class HoughDetector {
   std::vector<uint32_t> queue_;
   std::vector<uint32_t> members_;
   std::vector<double> flow_nx_, flow_ny_, flow_vn_;
+  // kNormalFlow: the object's events indexed by pixel of its box and polarity, row-major, so
+  // that the events of a row's span of pixels are one contiguous range of flow_points_.
+  struct FlowPoint {
+    float x, y, t;
+  };
+  std::vector<uint32_t> flow_start_;
+  std::vector<FlowPoint> flow_points_;
 };
 
 }  // namespace noctua

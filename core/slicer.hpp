@@ -77,8 +77,9 @@ class Slicer {
     uint32_t events_per_slice = 2000;
     /// Lower clamp of the adaptive N.
     uint32_t min_events = 500;
-    /// Upper clamp of the adaptive N.
-    uint32_t max_events = 8000;
+    /// Upper clamp of the adaptive N. It bounds the detector's time per slice (about 0.15 ms per
+    /// 1000 events): slow motion, which asks for long slices, keeps the latency within 1 ms.
+    uint32_t max_events = 4000;
     /// The image speed (px/s) at which N equals events_per_slice. The detection harness chose it:
     /// on its scenes (150-900 px/s objects) 500 px/s gave ~7 ms slices and a mean direction error
     /// of 5.1 deg, 750 px/s ~10 ms slices and 3.1 deg (sub-pixel motion per slice is unobservable).

@@ -474,7 +474,8 @@ TEST(DetectionEvalTest, FindsTheSyntheticObjectsWithAccurateVelocities) {
                                                                            {"literal", lit}};
   std::cout << eval::MarkdownTable(rows);
   ASSERT_GT(r.truth_objects, 200u);
-  EXPECT_EQ(r.events, r.events_per_slice * static_cast<double>(r.slices));
+  EXPECT_NEAR(static_cast<double>(r.events), r.events_per_slice * static_cast<double>(r.slices),
+              1e-9 * static_cast<double>(r.events));
   // Measured (seed 2024, 10 scenes, 191 slices of ~2650 events): found 97.4 %, direction error
   // mean 1.8 deg (median 1.0), median speed error 1.5 %, centroid error median 0.5 px, 0.03 false
   // detections per slice. The margins allow for small changes.

@@ -61,6 +61,7 @@ void VisitFields(HoughDetector::Params& p, V& v) {
   v("min_cell_density", p.min_cell_density);
   v("max_objects", p.max_objects);
   v("max_rounds", p.max_rounds);
+  v("max_dropped_in_a_row", p.max_dropped_in_a_row);
   v("merge_fragments", p.merge_fragments);
   v("merge_angle_deg", p.merge_angle_deg);
   v("merge_speed_ratio", p.merge_speed_ratio);
