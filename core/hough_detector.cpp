@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "core/check.hpp"
+#include "core/timing.hpp"
 
 namespace noctua {
 namespace {
@@ -1088,7 +1089,7 @@ void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
   }
   counters_.objects += out.size();
   counters_.stage.events_out += assigned;
-  counters_.stage.seconds += std::chrono::duration<double>(Clock::now() - start).count();
+  counters_.stage.seconds += SecondsSince(start);
 }
 
 }  // namespace noctua

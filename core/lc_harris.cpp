@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/check.hpp"
+#include "core/timing.hpp"
 
 // How LC-Harris finds the `recent` newest pixels of a window fast.
 //
@@ -802,25 +803,23 @@ LcHarris::LcHarris(Resolution resolution, const Params& params)
 double LcHarris::Score(const Event& e) noexcept { return score_fn_(*this, e); }
 
 void LcHarris::Process(EventSpan in, std::vector<Event>& corners) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   const std::size_t before = corners.size();
   batch_fn_(*this, in, &corners, nullptr);
   counters_.events_in += in.size();
   counters_.events_out += corners.size() - before;
-  counters_.seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  counters_.seconds += SecondsSince(start);
 }
 
 void LcHarris::ScoreAll(EventSpan in, std::vector<double>& scores) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   scores.resize(in.size());
   batch_fn_(*this, in, nullptr, scores.data());
   uint64_t corners = 0;
   for (double s : scores) corners += s > threshold_ ? 1 : 0;
   counters_.events_in += in.size();
   counters_.events_out += corners;
-  counters_.seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  counters_.seconds += SecondsSince(start);
 }
 
 void LcHarris::Reset() {
@@ -1026,19 +1025,18 @@ double EHarris::Score(const Event& e) noexcept {
 }
 
 void EHarris::Process(EventSpan in, std::vector<Event>& corners) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   const std::size_t before = corners.size();
   for (const Event& e : in) {
     if (IsCorner(e)) corners.push_back(e);
   }
   counters_.events_in += in.size();
   counters_.events_out += corners.size() - before;
-  counters_.seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  counters_.seconds += SecondsSince(start);
 }
 
 void EHarris::ScoreAll(EventSpan in, std::vector<double>& scores) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   scores.resize(in.size());
   uint64_t corners = 0;
   for (std::size_t i = 0; i < in.size(); ++i) {
@@ -1047,8 +1045,7 @@ void EHarris::ScoreAll(EventSpan in, std::vector<double>& scores) {
   }
   counters_.events_in += in.size();
   counters_.events_out += corners;
-  counters_.seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  counters_.seconds += SecondsSince(start);
 }
 
 void EHarris::Reset() {

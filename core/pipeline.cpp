@@ -4,15 +4,10 @@
 #include <chrono>
 
 #include "core/check.hpp"
+#include "core/timing.hpp"
 
 namespace noctua {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 HoughDetector::Params WithResolution(HoughDetector::Params p, Resolution r) {
   p.resolution = r;
@@ -68,9 +63,9 @@ void Pipeline::Finish(const SliceCallback& on_slice) {
 void Pipeline::ReportSlices(const SliceCallback& on_slice) {
   for (const Slice& slice : slicer_.completed()) {
     const EventSpan events = slicer_.Events(slice);
-    const auto start = Clock::now();
+    const auto start = SteadyClock::now();
     detector_.Detect(events, report_.objects);
-    const double latency = Seconds(start, Clock::now());
+    const double latency = SecondsSince(start);
     report_.slice = slice;
     report_.latency_seconds = latency;
     // The corner events are a subsequence of the filtered stream, which the slices partition in

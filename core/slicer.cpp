@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/check.hpp"
+#include "core/timing.hpp"
 
 namespace noctua {
 namespace {
@@ -19,7 +20,7 @@ uint64_t Elapsed(int64_t t, int64_t t0) {
 class CallTimer {
  public:
   explicit CallTimer(double& seconds) : seconds_(seconds), start_(Clock::now()) {}
-  ~CallTimer() { seconds_ += std::chrono::duration<double>(Clock::now() - start_).count(); }
+  ~CallTimer() { seconds_ += SecondsSince(start_); }
   CallTimer(const CallTimer&) = delete;
   CallTimer& operator=(const CallTimer&) = delete;
 

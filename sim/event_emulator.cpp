@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/check.hpp"
+#include "core/timing.hpp"
 
 namespace noctua::sim {
 namespace {
@@ -426,8 +427,7 @@ void EventEmulator::Process(const IlluminanceSample& sample, std::vector<Event>&
   }
   last_t_ns_ = sample.t_ns;
   ++counters_.samples;
-  counters_.seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  counters_.seconds += SecondsSince(start);
 }
 
 void EventEmulator::Flush(std::vector<Event>& events, std::vector<EventLabel>* labels) {

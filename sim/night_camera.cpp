@@ -9,6 +9,7 @@
 
 #include "core/check.hpp"
 #include "core/random.hpp"
+#include "core/timing.hpp"
 
 namespace noctua::sim {
 namespace {
@@ -20,10 +21,6 @@ constexpr double kGaitFactor = 3.0;
 /// Rates (Hz) the camera accepts for its sampling bounds and ground truth.
 constexpr double kMinRateHz = 0.1;
 constexpr double kMaxRateHz = 1e5;
-
-double Since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 /// The overridable fields of a SensorConfig, by dotted name.
 class SensorFields {
@@ -248,21 +245,21 @@ bool NightCamera::Observe(const World& world, bool last) {
 void NightCamera::Sample(const World& world, int64_t t_ns) {
   auto start = std::chrono::steady_clock::now();
   const Frame& frame = renderer_.Render(world);
-  counters_.render_s += Since(start);
+  counters_.render_s += SecondsSince(start);
 
   start = std::chrono::steady_clock::now();
   std::transform(frame.object.begin(), frame.object.end(), ids_.begin(),
                  [](uint32_t id) { return static_cast<int32_t>(id); });
-  const double other_a = Since(start);
+  const double other_a = SecondsSince(start);
 
   start = std::chrono::steady_clock::now();
   emulator_.Process(IlluminanceSample{t_ns, frame.lux, ids_}, events_, &labels_);
-  counters_.emulate_s += Since(start);
+  counters_.emulate_s += SecondsSince(start);
 
   if (aps_) {
     start = std::chrono::steady_clock::now();
     aps_->AddSample(t_ns, frame.lux);
-    counters_.aps_s += Since(start);
+    counters_.aps_s += SecondsSince(start);
   }
 
   start = std::chrono::steady_clock::now();
@@ -307,7 +304,7 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
   }
   last_sample_ns_ = t_ns;
   ++counters_.samples;
-  counters_.other_s += other_a + Since(start);
+  counters_.other_s += other_a + SecondsSince(start);
 }
 
 GroundTruthRow NightCamera::Truth(const World& world, int64_t t_ns) const {

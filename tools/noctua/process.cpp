@@ -14,6 +14,7 @@
 #include "core/check.hpp"
 #include "core/io/event_reader.hpp"
 #include "core/pipeline.hpp"
+#include "core/timing.hpp"
 #include "tools/noctua/commands.hpp"
 #include "tools/noctua/panels.hpp"
 #include "tools/noctua/params.hpp"
@@ -193,7 +194,7 @@ void RunProcess(const ProcessOptions& opts) {
     if (!slice_objects.empty()) last_objects = slice_objects.back().second;
     emit_frame(frame_begin);
   }
-  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const double wall = SecondsSince(start);
   if (video) video->release();
 
   // Pass 2: the same deterministic run again, keeping the events of the panel window.

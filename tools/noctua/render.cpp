@@ -20,6 +20,7 @@
 #include "core/check.hpp"
 #include "core/io/event_reader.hpp"
 #include "core/io/frames.hpp"
+#include "core/timing.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/gl_context.hpp"
 #include "sim/night_camera.hpp"
@@ -183,10 +184,6 @@ nlohmann::json SensorJson(const sim::SensorConfig& c) {
             {"bits", c.aps.bits}}}};
 }
 
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 void RunRender(const RenderOptions& o) {
   const auto wall_start = std::chrono::steady_clock::now();
   const OutputFormat format = ParseOutputFormat(o.format);
@@ -312,7 +309,7 @@ void RunRender(const RenderOptions& o) {
       }
       if (final) close_video_frame();
     }
-    write_s += Seconds(start);
+    write_s += SecondsSince(start);
   };
 
   double last_progress = -1.0;
@@ -330,7 +327,7 @@ void RunRender(const RenderOptions& o) {
   drain(true);
   if (!o.quiet) std::cerr << std::string(60, ' ') << "\r";
 
-  const double wall = Seconds(wall_start);
+  const double wall = SecondsSince(wall_start);
   const sim::NightCameraCounters& c = camera.counters();
   const sim::EmulatorCounters& ec = camera.emulator().counters();
   const double sim_s = result.sim_time_s;
