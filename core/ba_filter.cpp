@@ -1,6 +1,7 @@
 #include "core/ba_filter.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 
 #include "core/check.hpp"
@@ -65,12 +66,14 @@ inline V4 Load4(const int32_t* p) noexcept {
 template <int kSide>
 inline int CountRecent(const int32_t* row, int stride, int32_t threshold) noexcept {
   if constexpr (kSide == 9) {
-    const V4 thr = {threshold, threshold, threshold, threshold};
+    // v >= threshold as v > threshold - 1: one vector compare (threshold > kNever + 1 always).
+    const int32_t below = threshold - 1;
+    const V4 thr = {below, below, below, below};
     V4 acc = {0, 0, 0, 0};
     int tail = 0;
     for (int r = 0; r < 9; ++r, row += stride) {
-      acc += Load4(row) >= thr;
-      acc += Load4(row + 4) >= thr;
+      acc += Load4(row) > thr;
+      acc += Load4(row + 4) > thr;
       tail += row[8] >= threshold ? 1 : 0;
     }
     return tail - (acc[0] + acc[1] + acc[2] + acc[3]);
@@ -153,19 +156,24 @@ bool CorrelationFilter::Accept(const Event& e) noexcept {
 }
 
 void CorrelationFilter::Process(EventSpan in, std::vector<Event>& out) {
-  // Every event is written at the end and the end advanced by its decision: no branch on the
-  // decision, whose pattern on a noisy night (half the events pass) no predictor can learn.
   const auto start = SteadyClock::now();
-  const std::size_t old_size = out.size();
-  out.resize(old_size + in.size());
-  Event* const dst = out.data() + old_size;
-  std::size_t kept = 0;
-  Dispatch(in, [&](std::size_t i, bool pass) {
-    dst[kept] = in[i];
-    kept += pass ? 1 : 0;
-  });
-  out.resize(old_size + kept);
-  counters_.events_out += kept;
+  // Each block's events are all written to a local buffer, its end advanced by each decision
+  // (no branch on a decision, whose pattern on a noisy night no predictor learns), and the
+  // kept ones appended.
+  constexpr std::size_t kBlock = 512;
+  std::array<Event, kBlock> block;
+  uint64_t kept_total = 0;
+  for (std::size_t begin = 0; begin < in.size(); begin += kBlock) {
+    const EventSpan part = in.subspan(begin, std::min(kBlock, in.size() - begin));
+    std::size_t kept = 0;
+    Dispatch(part, [&](std::size_t i, bool pass) {
+      block[kept] = part[i];
+      kept += pass ? 1 : 0;
+    });
+    out.insert(out.end(), block.begin(), block.begin() + static_cast<std::ptrdiff_t>(kept));
+    kept_total += kept;
+  }
+  counters_.events_out += kept_total;
   counters_.seconds += SecondsSince(start);
 }
 
