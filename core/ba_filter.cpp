@@ -88,7 +88,7 @@ inline int CountRecent(const int32_t* row, int stride, int32_t threshold) noexce
 
 }  // namespace
 
-template <int kRadius, typename Sink>
+template <int kRadius, bool kFirstPasses, typename Sink>
 void CorrelationFilter::Scan(EventSpan in, Sink&& sink) noexcept {
   if (in.empty()) return;
   if (!has_base_) {
@@ -100,7 +100,6 @@ void CorrelationFilter::Scan(EventSpan in, Sink&& sink) noexcept {
   const int stride = stride_;
   const int32_t dt = dt_;
   const int k = params_.k;
-  const bool first_passes = params_.first_event_passes;
   int32_t* const off_surface = surface_[0].data();
   int32_t* const on_surface = params_.polarity_aware ? surface_[1].data() : off_surface;
   int64_t base = base_us_;
@@ -116,7 +115,7 @@ void CorrelationFilter::Scan(EventSpan in, Sink&& sink) noexcept {
     const int32_t t = rel < 0 ? 0 : static_cast<int32_t>(rel);
     int32_t* centre = (e.on ? on_surface : off_surface) + (e.y + radius) * stride + (e.x + radius);
     const int32_t threshold = t - dt;
-    const bool first = *centre == kNever;
+    const bool first = kFirstPasses && *centre == kNever;
     const int32_t* corner = centre - radius * stride - radius;
     int count = 0;
     if constexpr (kRadius > 0) {
@@ -128,21 +127,22 @@ void CorrelationFilter::Scan(EventSpan in, Sink&& sink) noexcept {
     }
     count -= *centre >= threshold ? 1 : 0;
     *centre = t;
-    sink(i, count >= k || (first && first_passes));
+    sink(i, count >= k || first);
   }
 }
 
 template <typename Sink>
 void CorrelationFilter::Dispatch(EventSpan in, Sink&& sink) noexcept {
+  const bool first = params_.first_event_passes;
   switch (radius_) {
     case 1:
-      Scan<1>(in, sink);
+      first ? Scan<1, true>(in, sink) : Scan<1, false>(in, sink);
       break;
     case 4:
-      Scan<4>(in, sink);
+      first ? Scan<4, true>(in, sink) : Scan<4, false>(in, sink);
       break;
     default:
-      Scan<0>(in, sink);
+      first ? Scan<0, true>(in, sink) : Scan<0, false>(in, sink);
       break;
   }
   counters_.events_in += in.size();

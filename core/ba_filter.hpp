@@ -62,9 +62,9 @@ class CorrelationFilter {
   static constexpr int32_t kNever = INT32_MIN / 2;
 
   /// Runs the filter over in, calling sink(i, passes) for each event; kRadius 0 reads the
-  /// radius at run time. The surfaces, the time base and the parameters are held in locals for
-  /// the whole span.
-  template <int kRadius, typename Sink>
+  /// radius at run time, kFirstPasses is params_.first_event_passes. The surfaces, the time base
+  /// and the parameters are held in locals for the whole span.
+  template <int kRadius, bool kFirstPasses, typename Sink>
   void Scan(EventSpan in, Sink&& sink) noexcept;
   template <typename Sink>
   void Dispatch(EventSpan in, Sink&& sink) noexcept;
