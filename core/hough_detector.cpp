@@ -229,10 +229,16 @@ void HoughDetector::Prepare(EventSpan slice) {
 }
 
 void HoughDetector::BuildActiveList() {
-  active_list_.clear();
+  // Every index is written and the end advanced by its flag: after the first rounds, which
+  // events are still active follows no pattern a branch predictor could learn.
+  active_list_.resize(n_);
+  uint32_t* const out = active_list_.data();
+  std::size_t k = 0;
   for (std::size_t i = 0; i < n_; ++i) {
-    if (active_[i] != 0) active_list_.push_back(static_cast<uint32_t>(i));
+    out[k] = static_cast<uint32_t>(i);
+    k += active_[i] != 0 ? std::size_t{1} : std::size_t{0};
   }
+  active_list_.resize(k);
 }
 
 std::size_t HoughDetector::OccupiedCells(std::span<const uint32_t> events) {
@@ -498,18 +504,23 @@ bool HoughDetector::FindPlane(Plane& plane) {
   const double w_hi = lo + (static_cast<double>(best_bin) + 2.0) * width;
   double sum = 0.0;
   uint32_t count = 0;
+  // Branch-free (selects, and writes advanced by the test): which events fall in the window
+  // follows no pattern a predictor could learn.
   for (const uint32_t i : active_list_) {
-    if (rho_[i] >= w_lo && rho_[i] < w_hi) {
-      sum += rho_[i];
-      ++count;
-    }
+    const double r = rho_[i];
+    const bool in = r >= w_lo && r < w_hi;
+    sum += in ? r : 0.0;
+    count += in ? 1u : 0u;
   }
   if (count == 0) return false;
   const double rho = sum / count;
-  cand_.clear();
+  cand_.resize(active_list_.size());
+  std::size_t inliers = 0;
   for (const uint32_t i : active_list_) {
-    if (std::abs(rho_[i] - rho) <= params_.inlier_tol_px) cand_.push_back(i);
+    cand_[inliers] = i;
+    inliers += std::abs(rho_[i] - rho) <= params_.inlier_tol_px ? std::size_t{1} : std::size_t{0};
   }
+  cand_.resize(inliers);
   plane.normal = m;
   plane.rho = rho;
   plane.votes = best_sum;
@@ -794,13 +805,15 @@ bool HoughDetector::NormalFlow(const Object& o, double& vx, double& vy) {
             const double dy = e.y - py_[i];
             const double u = nx * dx + ny * dy;
             const double w = -ny * dx + nx * dy;
-            if (std::abs(w) > r || std::abs(u) > reach) return;
+            // In the strip or not as a 0/1 weight (the same sums as skipping, without a branch).
+            const double in = std::abs(w) <= r && std::abs(u) <= reach ? 1.0 : 0.0;
             const double dt = (e.t - pt_[i]) * inv_s;
-            m2 += 1.0;
-            su += u;
-            st2 += dt;
-            sut += u * dt;
-            stt += dt * dt;
+            const double win = in * dt;
+            m2 += in;
+            su += in * u;
+            st2 += win;
+            sut += u * win;
+            stt += dt * win;
           });
     if (m2 < min_nb) continue;
     const double ctt = stt - st2 * st2 / m2;
