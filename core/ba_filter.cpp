@@ -102,9 +102,15 @@ void CorrelationFilter::Scan(EventSpan in, Sink&& sink) noexcept {
   const int k = params_.k;
   int32_t* const off_surface = surface_[0].data();
   int32_t* const on_surface = params_.polarity_aware ? surface_[1].data() : off_surface;
+  const int width = resolution_.width;
+  const int height = resolution_.height;
   int64_t base = base_us_;
   for (std::size_t i = 0; i < in.size(); ++i) {
     const Event& e = in[i];
+    if (e.x >= width || e.y >= height) [[unlikely]] {
+      sink(i, false);  // off the sensor: rejected, the surfaces untouched
+      continue;
+    }
     int64_t rel = e.t - base;
     if (rel >= (int64_t{1} << 30)) [[unlikely]] {
       Rebase(e.t);
@@ -145,13 +151,11 @@ void CorrelationFilter::Dispatch(EventSpan in, Sink&& sink) noexcept {
       first ? Scan<0, true>(in, sink) : Scan<0, false>(in, sink);
       break;
   }
-  counters_.events_in += in.size();
 }
 
 bool CorrelationFilter::Accept(const Event& e) noexcept {
   bool passes = false;
   Dispatch(EventSpan(&e, 1), [&passes](std::size_t, bool pass) { passes = pass; });
-  counters_.events_out += passes ? 1 : 0;
   return passes;
 }
 
@@ -173,6 +177,7 @@ void CorrelationFilter::Process(EventSpan in, std::vector<Event>& out) {
     out.insert(out.end(), block.begin(), block.begin() + static_cast<std::ptrdiff_t>(kept));
     kept_total += kept;
   }
+  counters_.events_in += in.size();
   counters_.events_out += kept_total;
   counters_.seconds += SecondsSince(start);
 }
@@ -186,6 +191,7 @@ void CorrelationFilter::Classify(EventSpan in, std::vector<uint8_t>& keep) {
     dst[i] = pass ? 1 : 0;
     kept += pass ? 1 : 0;
   });
+  counters_.events_in += in.size();
   counters_.events_out += kept;
   counters_.seconds += SecondsSince(start);
 }

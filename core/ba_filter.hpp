@@ -43,7 +43,9 @@ class CorrelationFilter {
 
   CorrelationFilter(Resolution resolution, const Params& params);
 
-  /// Updates the surface with e and says whether e passes. Events must come in time order.
+  /// Updates the surface with e and says whether e passes. Events must come in time order; an
+  /// event off the sensor is rejected and changes nothing. Accept leaves the counters alone
+  /// (Process and Classify count their events and time).
   bool Accept(const Event& e) noexcept;
   /// Appends the events of in that pass to out.
   void Process(EventSpan in, std::vector<Event>& out);

@@ -98,6 +98,36 @@ TEST(BaFilterTest, DtBoundaryIsInclusive) {
   EXPECT_FALSE(f.Accept({1201, 7, 7, true}));  // (6,5) at 1100 is 101 us old
 }
 
+// The 9x9 window counts in vectors (v > threshold - 1): the boundary must hold there too, in
+// every column of the window (the ninth is counted apart), with and without polarity.
+TEST(BaFilterTest, DtBoundaryIsInclusiveInTheNineByNineWindow) {
+  for (const bool polarity : {false, true}) {
+    for (int dx = -4; dx <= 4; ++dx) {
+      CorrelationFilter f(kDavis240, {9, 1, 100, polarity, false});
+      const auto x = static_cast<uint16_t>(50 + dx);
+      f.Accept({1000, x, 46, true});
+      EXPECT_TRUE(f.Accept({1100, 50, 50, true})) << "dx " << dx << " exactly dt old";
+      CorrelationFilter g(kDavis240, {9, 1, 100, polarity, false});
+      g.Accept({1000, x, 46, true});
+      EXPECT_FALSE(g.Accept({1101, 50, 50, true})) << "dx " << dx << " 1 us past dt";
+    }
+  }
+}
+
+TEST(BaFilterTest, OffSensorEventsAreRejectedAndLeaveTheSurface) {
+  CorrelationFilter f(kDavis240, {9, 1, 1000, false, false});
+  std::vector<Event> out;
+  const std::vector<Event> in = {{0, 240, 10, true}, {1, 239, 180, true}, {2, 65535, 65535, false}};
+  f.Process(in, out);
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(f.counters().events_in, 3u);
+  EXPECT_EQ(f.counters().events_out, 0u);
+  // Had (240, 10) or (239, 180) been stored (in the padding), they would support these.
+  EXPECT_FALSE(f.Accept({5, 239, 10, true}));
+  EXPECT_FALSE(f.Accept({6, 239, 179, true}));
+  EXPECT_TRUE(f.Accept({7, 239, 11, true}));  // supported by (239, 10), on the sensor
+}
+
 TEST(BaFilterTest, PolarityAwareCountsSamePolarityOnly) {
   CorrelationFilter f(kDavis240, {3, 1, 1000, true, false});
   f.Accept({0, 20, 20, true});
@@ -192,6 +222,17 @@ TEST(BaFilterTest, LongRecordingsRebaseTheSurface) {
   std::vector<uint8_t> keep;
   classified.Classify(events, keep);
   EXPECT_EQ(keep, expected);
+  CorrelationFilter processed(kDavis240, p);
+  std::vector<Event> kept;
+  processed.Process(events, kept);
+  std::vector<Event> expected_kept;
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    if (expected[i] != 0) expected_kept.push_back(events[i]);
+  }
+  EXPECT_EQ(kept, expected_kept);
+  EXPECT_EQ(classified.counters().events_in, events.size());
+  EXPECT_EQ(processed.counters().events_in, events.size());
+  EXPECT_EQ(classified.counters().events_out, expected_kept.size());
 }
 
 TEST(BaFilterTest, OutputIsASortedSubsetAndBatchInvariant) {
