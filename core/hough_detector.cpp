@@ -24,6 +24,10 @@ constexpr uint32_t kNoCell = std::numeric_limits<uint32_t>::max();
 /// Smallest eigenvalue ratio of the normals' scatter for both velocity components to be solved.
 constexpr double kFlowRankCutoff = 0.03;
 constexpr int kFlowIterations = 6;
+// kNormalFlow indexes an object's events by pixel while its box (both polarities) holds at most
+// this many keys per event plus the base, else by row.
+constexpr std::size_t kFlowPixelIndexPerEvent = 8;
+constexpr std::size_t kFlowPixelIndexBase = 4096;
 
 }  // namespace
 
@@ -139,7 +143,7 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   cell_of_.reserve(n);
   obj_of_.reserve(n);
   order_.reserve(n);
-  active_list_.reserve(n);
+  active_buf_.resize(n);
   cand_.reserve(n);
   cand_next_.reserve(n);
   members_.reserve(n);
@@ -163,7 +167,10 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   flow_nx_.reserve(params_.flow_samples);
   flow_ny_.reserve(params_.flow_samples);
   flow_vn_.reserve(params_.flow_samples);
-  flow_start_.reserve(2 * static_cast<std::size_t>(params_.resolution.pixels()) + 1);
+  flow_start_.reserve(std::max(
+      kFlowPixelIndexPerEvent * n + kFlowPixelIndexBase + 1,
+      2 * static_cast<std::size_t>(params_.resolution.width + params_.resolution.height) + 1));
+  flow_order_.reserve(n);
   flow_points_.reserve(n);
 }
 
@@ -231,14 +238,14 @@ void HoughDetector::Prepare(EventSpan slice) {
 void HoughDetector::BuildActiveList() {
   // Every index is written and the end advanced by its flag: after the first rounds, which
   // events are still active follows no pattern a branch predictor could learn.
-  active_list_.resize(n_);
-  uint32_t* const out = active_list_.data();
+  if (active_buf_.size() < n_) active_buf_.resize(n_);  // a slice larger than any before
+  uint32_t* const out = active_buf_.data();
   std::size_t k = 0;
   for (std::size_t i = 0; i < n_; ++i) {
     out[k] = static_cast<uint32_t>(i);
     k += active_[i] != 0 ? std::size_t{1} : std::size_t{0};
   }
-  active_list_.resize(k);
+  active_list_ = std::span<const uint32_t>(out, k);
 }
 
 std::size_t HoughDetector::OccupiedCells(std::span<const uint32_t> events) {
@@ -701,41 +708,68 @@ bool HoughDetector::NormalFlow(const Object& o, double& vx, double& vy) {
   flow_nx_.clear();
   flow_ny_.clear();
   flow_vn_.clear();
-  // The object's events by (polarity, pixel of its box), counting-sorted (slice order kept
-  // within a pixel).
+  // The object's events sorted by (polarity, row of its box, column), slice order kept among
+  // equal keys, so that the events of a row between two columns are one contiguous range. A
+  // dense box (most objects) is indexed by pixel: one counting sort whose starts give each range
+  // directly. A sparse one (a wide box of few events, on a large sensor) is indexed by row: two
+  // stable counting sorts (by column, then by polarity and row) and a binary search on the
+  // column. Either costs O(m + the keys indexed); both order the events alike.
   const int bx0 = o.x_min;
   const int by0 = o.y_min;
   const int bx1 = o.x_max;
   const int by1 = o.y_max;
   const auto bw = static_cast<std::size_t>(bx1 - bx0 + 1);
-  const std::size_t area = bw * static_cast<std::size_t>(by1 - by0 + 1);
-  auto key_of = [&](uint32_t i) {
-    return static_cast<std::size_t>(on_[i]) * area +
-           static_cast<std::size_t>(static_cast<int>(py_[i]) - by0) * bw +
-           static_cast<std::size_t>(static_cast<int>(px_[i]) - bx0);
+  const auto bh = static_cast<std::size_t>(by1 - by0 + 1);
+  const bool by_pixel = 2 * bw * bh <= kFlowPixelIndexPerEvent * m + kFlowPixelIndexBase;
+  const std::size_t columns = by_pixel ? bw : 1;  // keys per (polarity, row)
+  auto column_of = [&](uint32_t i) {
+    return static_cast<std::size_t>(static_cast<int>(px_[i]) - bx0);
   };
-  flow_start_.assign(2 * area + 1, 0);
-  for (const uint32_t i : members_) ++flow_start_[key_of(i) + 1];
-  for (std::size_t k = 1; k < flow_start_.size(); ++k) flow_start_[k] += flow_start_[k - 1];
+  auto key_of = [&](uint32_t i) {
+    const std::size_t row = static_cast<std::size_t>(on_[i]) * bh +
+                            static_cast<std::size_t>(static_cast<int>(py_[i]) - by0);
+    return row * columns + (by_pixel ? column_of(i) : 0);
+  };
+  auto counting_sort = [&](std::size_t keys, auto&& key, auto&& in, auto&& place) {
+    flow_start_.assign(keys + 1, 0);
+    for (const uint32_t i : in) ++flow_start_[key(i) + 1];
+    for (std::size_t k = 1; k < flow_start_.size(); ++k) flow_start_[k] += flow_start_[k - 1];
+    for (const uint32_t i : in) place(flow_start_[key(i)]++, i);
+    // Each start was advanced to the next one's: shift back.
+    for (std::size_t k = flow_start_.size() - 1; k > 0; --k) flow_start_[k] = flow_start_[k - 1];
+    flow_start_[0] = 0;
+  };
+  std::span<const uint32_t> sorted = members_;
+  if (!by_pixel) {
+    flow_order_.resize(m);
+    counting_sort(bw, column_of, members_, [&](uint32_t at, uint32_t i) { flow_order_[at] = i; });
+    sorted = flow_order_;
+  }
   flow_points_.resize(m);
-  for (const uint32_t i : members_)
-    flow_points_[flow_start_[key_of(i)]++] = {px_[i], py_[i], pt_[i]};
-  // Each start was advanced to the next one's: shift back.
-  for (std::size_t k = flow_start_.size() - 1; k > 0; --k) flow_start_[k] = flow_start_[k - 1];
-  flow_start_[0] = 0;
-  // Visits the object's events of polarity pol within the pixel box [x0, x1] x [y0, y1]: one
-  // contiguous range per row.
+  counting_sort(2 * bh * columns, key_of, sorted, [&](uint32_t at, uint32_t i) {
+    flow_points_[at] = {px_[i], py_[i], pt_[i]};
+  });
+  // Visits the object's events of polarity pol within the pixel box [x0, x1] x [y0, y1].
   auto visit = [&](int x0, int x1, int y0, int y1, uint8_t pol, auto&& fn) {
     x0 = std::max(x0, bx0);
     x1 = std::min(x1, bx1);
     if (x0 > x1) return;
-    const std::size_t plane = static_cast<std::size_t>(pol) * area;
+    const auto fx1 = static_cast<float>(x1);
     for (int y = std::max(y0, by0); y <= std::min(y1, by1); ++y) {
-      const std::size_t row = plane + static_cast<std::size_t>(y - by0) * bw;
-      const uint32_t end = flow_start_[row + static_cast<std::size_t>(x1 - bx0) + 1];
-      for (uint32_t k = flow_start_[row + static_cast<std::size_t>(x0 - bx0)]; k < end; ++k) {
-        fn(flow_points_[k]);
+      const std::size_t row =
+          (static_cast<std::size_t>(pol) * bh + static_cast<std::size_t>(y - by0)) * columns;
+      const FlowPoint* p;
+      const FlowPoint* end;
+      if (by_pixel) {
+        p = flow_points_.data() + flow_start_[row + static_cast<std::size_t>(x0 - bx0)];
+        end = flow_points_.data() + flow_start_[row + static_cast<std::size_t>(x1 - bx0) + 1];
+      } else {
+        end = flow_points_.data() + flow_start_[row + 1];
+        const FlowPoint* const begin = flow_points_.data() + flow_start_[row];
+        p = std::lower_bound(begin, end, static_cast<float>(x0),
+                             [](const FlowPoint& q, float x) { return q.x < x; });
       }
+      for (; p != end && p->x <= fx1; ++p) fn(*p);
     }
   };
   for (std::size_t j = 0; j < samples; ++j) {

@@ -280,7 +280,9 @@ class HoughDetector {
   std::vector<int32_t> cell_comp_;
   uint32_t stamp_ = 0;
   // Scratch lists.
-  std::vector<uint32_t> active_list_;
+  std::vector<uint32_t> active_buf_;       // storage of active_list_
+  std::span<const uint32_t> active_list_;  // the active events: set by BuildActiveList at
+                                           // each round's start, before any use
   std::vector<Vote> votes_;
   std::vector<uint32_t> acc_;
   std::vector<uint32_t> rho_hist_;
@@ -291,12 +293,14 @@ class HoughDetector {
   std::vector<uint32_t> queue_;
   std::vector<uint32_t> members_;
   std::vector<double> flow_nx_, flow_ny_, flow_vn_;
-  // kNormalFlow: the object's events indexed by pixel of its box and polarity, row-major, so
-  // that the events of a row's span of pixels are one contiguous range of flow_points_.
+  // kNormalFlow: the object's events sorted by polarity, row of its box and column; flow_start_
+  // holds where each (polarity, row, column) or, for a sparse box, each (polarity, row) begins,
+  // so that a row's events between two columns are one contiguous range of flow_points_.
   struct FlowPoint {
     float x, y, t;
   };
   std::vector<uint32_t> flow_start_;
+  std::vector<uint32_t> flow_order_;  // the members sorted by column (a sparse box's first sort)
   std::vector<FlowPoint> flow_points_;
 };
 

@@ -112,6 +112,32 @@ TEST(HoughDetectorTest, ASingleMovingBarIsOneObjectWithItsVelocity) {
   }
 }
 
+// The normal-flow fits index an object's events by pixel when its box is dense and by row when
+// it is sparse (a long diagonal edge: a large box, few events per pixel of it); both must give
+// the edge's velocity.
+TEST(HoughDetectorTest, NormalFlowOfDenseAndSparseBoxes) {
+  for (const double alpha : {0.0, 45.0}) {
+    SCOPED_TRACE("alpha " + std::to_string(alpha));
+    const double speed = 500.0;
+    const auto ev = Bar(120, 90, alpha, 1, 170, speed, 10000, 1);
+    HoughDetector detector;
+    std::vector<Object> out;
+    detector.Detect(ev, out);
+    ASSERT_EQ(out.size(), 1u);
+    const Object& o = out[0];
+    const double keys = 2.0 * (o.x_max - o.x_min + 1) * (o.y_max - o.y_min + 1);
+    const double pixel_index_limit = 8.0 * o.event_count + 4096.0;  // kFlowPixelIndex*
+    if (alpha == 0.0) {
+      EXPECT_LE(keys, pixel_index_limit) << "the case must take the pixel index";
+    } else {
+      EXPECT_GT(keys, pixel_index_limit) << "the case must take the row index";
+    }
+    EXPECT_LT(AngleDeg(o.vx_px_s, o.vy_px_s, std::cos(alpha * kDeg), std::sin(alpha * kDeg)), 3.0);
+    EXPECT_NEAR(o.speed_px_s(), speed, 0.1 * speed);
+    EXPECT_EQ(detector.counters().flow_fallbacks, 0u) << "the local fits found their events";
+  }
+}
+
 TEST(HoughDetectorTest, TwoBarsMovingDifferentlyAreTwoObjects) {
   const auto a = Bar(60, 60, 0, 4, 36, 500, 10000);
   const auto b = Bar(170, 120, 100, 5, 30, 800, 10000);
@@ -294,6 +320,33 @@ TEST(HoughDetectorTest, NoiseAloneGivesNoObject) {
   EXPECT_TRUE(out.empty());
 }
 
+// With objects too small to keep (min_object_events out of reach) every round drops its plane:
+// the search ends after max_dropped_in_a_row rounds.
+TEST(HoughDetectorTest, DroppedRoundsInARowEndTheSearch) {
+  std::vector<Event> ev;
+  const double bars[6][3] = {{40, 40, 0},   {120, 40, 90}, {200, 40, 45},
+                             {40, 130, 90}, {120, 130, 0}, {200, 130, 135}};
+  for (const auto& b : bars) {
+    const std::vector<Event> bar = Bar(b[0], b[1], b[2], 4, 30, 500, 10000);
+    ev.insert(ev.end(), bar.begin(), bar.end());
+  }
+  std::sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+  auto rounds = [&](int limit) {
+    HoughDetector::Params p;
+    p.min_object_events = 1000000;
+    p.max_dropped_in_a_row = limit;
+    HoughDetector detector(p);
+    std::vector<Object> out;
+    detector.Detect(ev, out);
+    EXPECT_TRUE(out.empty());
+    return detector.counters().rounds;
+  };
+  const uint64_t unlimited = rounds(1024);
+  ASSERT_GT(unlimited, 3u) << "the case must drop several planes";
+  EXPECT_EQ(rounds(1), 1u);
+  EXPECT_EQ(rounds(3), 3u);
+}
+
 TEST(HoughDetectorTest, EventsOffTheSensorAreIgnored) {
   auto ev = Bar(120, 90, 0, 4, 40, 500, 10000);
   const std::size_t inside = ev.size();
@@ -332,6 +385,7 @@ TEST(HoughDetectorTest, ValidateNamesTheField) {
       {"max_objects", [](HoughDetector::Params& p) { p.max_objects = 1000; }},
       {"merge_polarity_purity", [](HoughDetector::Params& p) { p.merge_polarity_purity = 0.4; }},
       {"flow_samples", [](HoughDetector::Params& p) { p.flow_samples = 1; }},
+      {"max_dropped_in_a_row", [](HoughDetector::Params& p) { p.max_dropped_in_a_row = 0; }},
       {"resolution",
        [](HoughDetector::Params& p) {
          p.resolution = {0, 10};
@@ -476,9 +530,9 @@ TEST(DetectionEvalTest, FindsTheSyntheticObjectsWithAccurateVelocities) {
   ASSERT_GT(r.truth_objects, 200u);
   EXPECT_NEAR(static_cast<double>(r.events), r.events_per_slice * static_cast<double>(r.slices),
               1e-9 * static_cast<double>(r.events));
-  // Measured (seed 2024, 10 scenes, 191 slices of ~2650 events): found 97.4 %, direction error
-  // mean 1.8 deg (median 1.0), median speed error 1.5 %, centroid error median 0.5 px, 0.03 false
-  // detections per slice. The margins allow for small changes.
+  // Measured (seed 2024, 10 scenes, 196 slices of ~2580 events): found 97.5 %, direction error
+  // mean 1.85 deg (median 1.0), median speed error 1.4 %, centroid error median 0.5 px, 0.03
+  // false detections per slice. The margins allow for small changes.
   EXPECT_GE(r.found_fraction, 0.95);
   EXPECT_LE(r.direction_error_mean_deg, 5.0);
   EXPECT_LE(r.direction_error_median_deg, 2.0);

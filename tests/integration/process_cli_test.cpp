@@ -188,7 +188,8 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
 
   // A valid file changes the effective parameters written to summary.json.
   std::ofstream(yaml, std::ios::trunc)
-      << "filter: {k: 3, dt_us: 4000}\ncorners: {score: corrected}\n";
+      << "filter: {k: 3, dt_us: 4000}\ncorners: {score: corrected}\n"
+         "detector: {max_dropped_in_a_row: 7}\n";
   const fs::path out = Out("process-params-ok");
   run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
                out.string());
@@ -198,6 +199,7 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
   EXPECT_EQ(summary["params"]["filter"]["k"], 3);
   EXPECT_EQ(summary["params"]["filter"]["dt_us"], 4000);
   EXPECT_EQ(summary["params"]["corners"]["score"], "corrected");
+  EXPECT_EQ(summary["params"]["detector"]["max_dropped_in_a_row"], 7);
 }
 
 TEST(ProcessCliTest, VideoIsWritten) {
