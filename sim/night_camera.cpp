@@ -170,9 +170,12 @@ SensorConfig ResolveSensor(const Scenario& scenario) {
 
 CameraMotion CameraMotionOf(const Camera& camera, const EgoState& ego) {
   CameraMotion m;
-  m.angular = Eigen::Vector3d(0.0, 0.0, ego.yaw_rate_rps);
+  // The whole rigid-body motion: yaw, and the pitch, roll and heave of braking and cornering,
+  // which move the image too (a braking car's nose dips by a few degrees in a few tenths of a
+  // second).
+  m.angular = ego.angular_velocity_rps;
   const Eigen::Vector3d offset = camera.WorldPose(ego.pose).translation() - ego.pose.translation();
-  m.linear = Eigen::Vector3d(ego.vx_mps, ego.vy_mps, 0.0) + m.angular.cross(offset);
+  m.linear = Eigen::Vector3d(ego.vx_mps, ego.vy_mps, ego.vz_mps) + m.angular.cross(offset);
   return m;
 }
 

@@ -28,8 +28,12 @@ struct EgoState {
   double yaw_rad = 0.0;
   double vx_mps = 0.0;  ///< World-frame velocity of the body centre.
   double vy_mps = 0.0;
+  double vz_mps = 0.0;     ///< Heave: the body centre's vertical velocity.
   double speed_mps = 0.0;  ///< Signed along the heading.
   double yaw_rate_rps = 0.0;
+  /// The body's angular velocity in world axes (rad/s): yaw rate about z, and the pitch and roll
+  /// of braking, accelerating and cornering about the horizontal axes.
+  Eigen::Vector3d angular_velocity_rps = Eigen::Vector3d::Zero();
   double accel_mps2 = 0.0;  ///< Longitudinal, over the last step (negative when braking).
   double steer_rad = 0.0;   ///< Front-wheel angle applied.
   double brake_mps2 = 0.0;  ///< Deceleration demand applied (after latency and ramp).

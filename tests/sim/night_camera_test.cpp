@@ -129,6 +129,24 @@ TEST(MaxImageFlowTest, ForwardMotionTowardsAWallMatchesTheMotionField) {
   EXPECT_NEAR(MaxImageFlow(camera, LookingAlongX(), motion, frame, {}), expected, 1e-6 * expected);
 }
 
+// The camera moves with the whole body: yaw, and the pitch and heave of braking.
+TEST(CameraMotionTest, PitchAndHeaveOfTheBodyMoveTheCamera) {
+  const Camera camera{CameraMount{}};
+  EgoState ego;
+  ego.vx_mps = 10.0;
+  ego.vz_mps = -0.2;
+  ego.yaw_rate_rps = 0.05;
+  ego.angular_velocity_rps = Eigen::Vector3d(0.0, 0.15, 0.05);  // nose down, turning left
+  const CameraMotion m = CameraMotionOf(camera, ego);
+  EXPECT_EQ(m.angular, ego.angular_velocity_rps);
+  // The camera sits at o on the body (identity pose): v = v_body + w x o, by components.
+  const Eigen::Vector3d o = camera.WorldPose(ego.pose).translation();
+  ASSERT_GT(o.z(), 0.5);  // mounted above the road, so the pitch moves it forward
+  EXPECT_NEAR(m.linear.x(), 10.0 + 0.15 * o.z() - 0.05 * o.y(), 1e-12);
+  EXPECT_NEAR(m.linear.y(), 0.05 * o.x(), 1e-12);
+  EXPECT_NEAR(m.linear.z(), -0.2 - 0.15 * o.x(), 1e-12);
+}
+
 TEST(MaxImageFlowTest, YawAtInfinityAndAnActorsOwnMotion) {
   const Camera camera{CameraMount{}};
   const Frame sky = DepthFrame(240, 180, std::numeric_limits<float>::infinity());

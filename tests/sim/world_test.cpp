@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -91,6 +92,8 @@ TEST(WorldTest, CoastingKeepsSpeedAndLane) {
 struct BrakeRun {
   std::vector<double> t_s;
   std::vector<double> accel;
+  std::vector<double> pitch_rad;       ///< Nose down positive, from the body pose.
+  std::vector<double> pitch_rate_rps;  ///< angular_velocity_rps.y(): nose down positive.
   double max_brake_demand = 0.0;
   double stop_distance_m = 0.0;
   double stop_time_s = 0.0;
@@ -108,6 +111,8 @@ BrakeRun RunBrake(double speed_kph, double brake_mps2, double duration_s) {
     world.Step();
     run.t_s.push_back(world.time_s());
     run.accel.push_back(world.ego().accel_mps2);
+    run.pitch_rad.push_back(-std::asin(world.ego().pose.linear()(2, 0)));
+    run.pitch_rate_rps.push_back(world.ego().angular_velocity_rps.y());
     run.max_brake_demand = std::max(run.max_brake_demand, world.ego().brake_mps2);
     if (world.ego().speed_mps < 0.01) break;
   }
@@ -139,6 +144,23 @@ TEST(WorldTest, EmergencyBrakeFollowsLatencyRampAndLimit) {
       v0 * latency + (v0 * t_ramp - j * t_ramp * t_ramp * t_ramp / 6.0) + v1 * v1 / (2.0 * a);
   EXPECT_NEAR(run.stop_distance_m, expected, 0.03 * expected);
   EXPECT_NEAR(run.stop_time_s, latency + t_ramp + v1 / a, 0.05);
+}
+
+// The ego's state carries the body's whole angular velocity: braking dips the nose, and the
+// pitch rate reported integrates to the pitch of the body's pose.
+TEST(WorldTest, BrakingPitchesTheBodyAndReportsItsRate) {
+  const BrakeRun run = RunBrake(50.0, 9.5, 1.0);
+  ASSERT_GT(run.t_s.size(), 100u);
+  const auto peak = std::max_element(run.pitch_rad.begin(), run.pitch_rad.end());
+  EXPECT_GT(*peak, 0.002) << "a 9.5 m/s^2 stop dips the nose";
+  const std::size_t k = static_cast<std::size_t>(peak - run.pitch_rad.begin());
+  double integral = run.pitch_rad.front();
+  for (std::size_t i = 1; i <= k; ++i) {
+    integral +=
+        0.5 * (run.pitch_rate_rps[i] + run.pitch_rate_rps[i - 1]) * (run.t_s[i] - run.t_s[i - 1]);
+  }
+  EXPECT_NEAR(integral, *peak, 0.1 * *peak);
+  EXPECT_GT(*std::max_element(run.pitch_rate_rps.begin(), run.pitch_rate_rps.end()), 0.01);
 }
 
 TEST(WorldTest, PartialBrakeHoldsTheDemand) {
