@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "core/check.hpp"
@@ -234,6 +235,29 @@ TEST(SimulatedDarkSceneTest, MeanRateIsTheModelsShotPlusLeak) {
 
   EXPECT_THROW(SimulateStaticScene({}, res, -1.0, 1.0, 0.01, 1), Error);
   EXPECT_THROW(SimulateStaticScene({}, res, 1.0, 1.0, 2.0, 1), Error);
+}
+
+// The contrast illuminance is simulated (with its quiet blocks) even when --lux leaves it out;
+// the levels come dark to bright whatever their order on the command line.
+TEST(RunRealismTest, ContrastLevelAlwaysSimulatedAndLevelsSorted) {
+  RealismOptions options;
+  options.recordings = {};
+  options.lux = {10.0, 0.1};
+  options.sim_duration_s = 0.2;
+  const RealismReport report = RunRealism(options);
+  std::vector<std::string> night_all;
+  std::vector<std::string> quiet;
+  int clean = 0;
+  for (const RealismRow& r : report.rows) {
+    if (r.kind != "simulated") continue;
+    if (r.source.starts_with("davis240-clean")) ++clean;
+    if (!r.source.starts_with("davis240-night")) continue;
+    (r.region.starts_with("all") ? night_all : quiet).push_back(r.source);
+  }
+  EXPECT_EQ(night_all, (std::vector<std::string>{"davis240-night, 0.1 lux", "davis240-night, 1 lux",
+                                                 "davis240-night, 10 lux"}));
+  EXPECT_EQ(quiet, std::vector<std::string>{"davis240-night, 1 lux"});
+  EXPECT_EQ(clean, 1);
 }
 
 }  // namespace

@@ -371,7 +371,13 @@ RealismReport RunRealism(const RealismOptions& options) {
       report.rows.push_back(std::move(row));
     }
   };
-  for (const double lux : options.lux) {
+  // The contrast illuminance is always among the simulated ones (its quiet-block selection and
+  // the davis240-clean row are compared with it), dark to bright, each once.
+  std::vector<double> levels = options.lux;
+  levels.push_back(options.contrast_lux);
+  std::sort(levels.begin(), levels.end());
+  levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
+  for (const double lux : levels) {
     simulated("davis240-night", lux, lux == options.contrast_lux);
   }
   simulated("davis240-clean", options.contrast_lux, false);

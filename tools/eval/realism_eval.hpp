@@ -123,7 +123,7 @@ struct RealismOptions {
   /// DAVIS240C recordings under data_dir.
   std::vector<std::string> recordings = DefaultRecordings();
   /// Illuminances of the simulated static scene: dark to dim, and 100 lux for the indoor
-  /// recordings.
+  /// recordings. Simulated in increasing order, with contrast_lux added when missing.
   std::vector<double> lux = {0.1, 1.0, 10.0, 100.0};
   /// The illuminance whose simulated scene also gets the quiet-region selection and the
   /// davis240-clean contrast.
