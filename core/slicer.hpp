@@ -77,12 +77,15 @@ class Slicer {
     uint32_t events_per_slice = 2000;
     /// Lower clamp of the adaptive N.
     uint32_t min_events = 500;
-    /// Upper clamp of the adaptive N. It bounds the detector's time per slice (about 0.15 ms per
-    /// 1000 events): slow motion, which asks for long slices, keeps the latency within 1 ms.
+    /// Upper clamp of the adaptive N. It bounds the detector's work per slice, which grows with
+    /// the slice's events: slow motion asks for long slices, and at 8,000 events slider_depth's
+    /// slices took 1.45 ms to detect, at 4,000 about 0.7 ms (results/README.md). A slice still
+    /// exceeds N when min_duration_us has not passed (event rates above N per millisecond).
     uint32_t max_events = 4000;
-    /// The image speed (px/s) at which N equals events_per_slice. The detection harness chose it:
-    /// on its scenes (150-900 px/s objects) 500 px/s gave ~7 ms slices and a mean direction error
-    /// of 5.1 deg, 750 px/s ~10 ms slices and 3.1 deg (sub-pixel motion per slice is unobservable).
+    /// The image speed (px/s) at which N equals events_per_slice. The detection harness chose it
+    /// (with max_events 8,000, which its slices never reached): on its scenes (150-900 px/s
+    /// objects) 500 px/s gave ~7 ms slices and a mean direction error of 5.1 deg, 750 px/s
+    /// ~10 ms slices and 3.1 deg (sub-pixel motion per slice is unobservable).
     double reference_speed_px_s = 750.0;
     /// Weight of the previous estimate when a speed is fed (0: use the latest measurement only).
     double speed_smoothing = 0.0;
