@@ -3,7 +3,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -14,7 +13,6 @@
 namespace noctua {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 constexpr double kPi = std::numbers::pi;
 constexpr uint32_t kMaxRhoBins = 2048;
 constexpr int kNeighbourTries = 6;
@@ -1053,7 +1051,7 @@ void HoughDetector::Merge(std::vector<Object>& out) {
 }
 
 void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
-  const auto start = Clock::now();
+  const auto start = SteadyClock::now();
   out.clear();
   ++counters_.slices;
   counters_.stage.events_in += slice.size();

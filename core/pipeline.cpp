@@ -1,7 +1,6 @@
 #include "core/pipeline.hpp"
 
 #include <algorithm>
-#include <chrono>
 
 #include "core/check.hpp"
 #include "core/timing.hpp"

@@ -1,7 +1,6 @@
 #include "core/slicer.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "core/check.hpp"
@@ -10,8 +9,6 @@
 namespace noctua {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 /// t - t0 for t >= t0 without signed overflow.
 uint64_t Elapsed(int64_t t, int64_t t0) {
   return static_cast<uint64_t>(t) - static_cast<uint64_t>(t0);
@@ -19,14 +16,14 @@ uint64_t Elapsed(int64_t t, int64_t t0) {
 
 class CallTimer {
  public:
-  explicit CallTimer(double& seconds) : seconds_(seconds), start_(Clock::now()) {}
+  explicit CallTimer(double& seconds) : seconds_(seconds), start_(SteadyClock::now()) {}
   ~CallTimer() { seconds_ += SecondsSince(start_); }
   CallTimer(const CallTimer&) = delete;
   CallTimer& operator=(const CallTimer&) = delete;
 
  private:
   double& seconds_;
-  Clock::time_point start_;
+  SteadyClock::time_point start_;
 };
 
 }  // namespace

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <bit>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -377,7 +376,7 @@ void EventEmulator::Process(double t_s, std::span<const float> lux, std::vector<
 
 void EventEmulator::Process(const IlluminanceSample& sample, std::vector<Event>& events,
                             std::vector<EventLabel>* labels) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyClock::now();
   const std::size_t n = resolution_.pixels();
   NOCTUA_THROW_UNLESS(sample.lux.size() == n, "sample.lux: expected "
                                                   << n << " pixels (" << resolution_.ToString()

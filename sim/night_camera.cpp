@@ -1,7 +1,6 @@
 #include "sim/night_camera.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -246,26 +245,26 @@ bool NightCamera::Observe(const World& world, bool last) {
 }
 
 void NightCamera::Sample(const World& world, int64_t t_ns) {
-  auto start = std::chrono::steady_clock::now();
+  auto start = SteadyClock::now();
   const Frame& frame = renderer_.Render(world);
   counters_.render_s += SecondsSince(start);
 
-  start = std::chrono::steady_clock::now();
+  start = SteadyClock::now();
   std::transform(frame.object.begin(), frame.object.end(), ids_.begin(),
                  [](uint32_t id) { return static_cast<int32_t>(id); });
   const double other_a = SecondsSince(start);
 
-  start = std::chrono::steady_clock::now();
+  start = SteadyClock::now();
   emulator_.Process(IlluminanceSample{t_ns, frame.lux, ids_}, events_, &labels_);
   counters_.emulate_s += SecondsSince(start);
 
   if (aps_) {
-    start = std::chrono::steady_clock::now();
+    start = SteadyClock::now();
     aps_->AddSample(t_ns, frame.lux);
     counters_.aps_s += SecondsSince(start);
   }
 
-  start = std::chrono::steady_clock::now();
+  start = SteadyClock::now();
   if (t_ns + kTimeToleranceNs >= next_truth_ns_) {
     truth_.push_back(Truth(world, t_ns));
     next_truth_ns_ = ((t_ns + kTimeToleranceNs) / truth_period_ns_ + 1) * truth_period_ns_;

@@ -22,7 +22,6 @@
 namespace noctua::cli {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 constexpr std::size_t kChunk = 1 << 16;
 
 struct ProcessOptions {
@@ -120,7 +119,7 @@ void RunProcess(const ProcessOptions& opts) {
   std::vector<Event> filtered;
   std::vector<Event> corners;
   chunk.reserve(kChunk);
-  const auto start = Clock::now();
+  const auto start = SteadyClock::now();
   auto last_progress = start;
   const auto on_slice = [&](const SliceReport& r, EventSpan events) {
     nlohmann::json objects = nlohmann::json::array();
@@ -182,7 +181,7 @@ void RunProcess(const ProcessOptions& opts) {
     slice_objects.erase(slice_objects.begin(),
                         slice_objects.begin() + static_cast<long>(next_slice_objects));
     next_slice_objects = 0;
-    const auto now = Clock::now();
+    const auto now = SteadyClock::now();
     if (!opts.quiet && now - last_progress > std::chrono::seconds(1)) {
       std::cerr << "process: " << events_in << " events, t = " << chunk.back().t / 1000 << " ms\r"
                 << std::flush;

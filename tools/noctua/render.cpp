@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -185,7 +184,7 @@ nlohmann::json SensorJson(const sim::SensorConfig& c) {
 }
 
 void RunRender(const RenderOptions& o) {
-  const auto wall_start = std::chrono::steady_clock::now();
+  const auto wall_start = SteadyClock::now();
   const OutputFormat format = ParseOutputFormat(o.format);
   const sim::GlBackend backend = sim::ParseGlBackend(o.backend);
   NOCTUA_THROW_UNLESS(o.threads >= 0 && o.threads <= 64,
@@ -263,7 +262,7 @@ void RunRender(const RenderOptions& o) {
   std::array<uint64_t, 2> on_off{};  // OFF, ON
 
   auto drain = [&](bool final) {
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = SteadyClock::now();
     camera.TakeEvents(events, labels);
     if (!events.empty()) {
       events_out->Write(events);
