@@ -48,6 +48,16 @@ Scenario Dark() {
   return s;
 }
 
+// A standing pedestrian named "ped" at (x, y).
+Actor Pedestrian(double x, double y) {
+  Actor ped;
+  ped.id = "ped";
+  ped.kind = ActorKind::kPedestrian;
+  ped.x_m = x;
+  ped.y_m = y;
+  return ped;
+}
+
 Renderer::Options WhiteGround() {
   Renderer::Options o;
   o.road_texture_amplitude = 0.0;
@@ -539,11 +549,7 @@ TEST(RendererTest, PedestrianAndLampPostIdsCoverTheirProjections) {
   s.id = "renderer_test";
   s.file = "renderer_test.yaml";
   s.environment.street_lamps.present = true;
-  Actor ped;
-  ped.id = "ped";
-  ped.kind = ActorKind::kPedestrian;
-  ped.x_m = 12.0;
-  ped.y_m = 0.0;
+  Actor ped = Pedestrian(12.0, 0.0);
   ped.albedo = 0.3;
   s.actors.push_back(ped);
   World world(s);
@@ -630,12 +636,7 @@ TEST(RendererTest, ADistortingLensShowsObjectsWhereProjectPutsThem) {
   s.file = "renderer_test.yaml";
   s.ego.camera.distortion = {-0.35, 0.0, 0.0, 0.0, 0.0};
   // A pedestrian ahead and well to the left, where barrel distortion moves it towards the centre.
-  Actor ped;
-  ped.id = "ped";
-  ped.kind = ActorKind::kPedestrian;
-  ped.x_m = 9.0;
-  ped.y_m = 3.5;
-  s.actors.push_back(ped);
+  s.actors.push_back(Pedestrian(9.0, 3.5));
   World world(s);
   Renderer renderer(s, *context);
   const Frame& frame = renderer.Render(world);
