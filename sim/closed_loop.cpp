@@ -34,7 +34,7 @@ class OdometrySensor {
     o.speed_mps = ego.speed_mps * (1.0 + noise_.position_drift) +
                   (noise_.speed_sigma_mps > 0.0 ? rng_.Normal(0.0, noise_.speed_sigma_mps) : 0.0);
     o.yaw_rate_rps =
-        ego.yaw_rate_rps +
+        ego.yaw_rate_rps() +
         (noise_.yaw_rate_sigma_rps > 0.0 ? rng_.Normal(0.0, noise_.yaw_rate_sigma_rps) : 0.0);
     if (last_t_us_ >= 0) {
       const double dt = static_cast<double>(t_us - last_t_us_) * 1e-6;

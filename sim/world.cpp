@@ -729,7 +729,6 @@ void World::Impl::FillEgo(double speed_before_mps) {
   ego.speed_mps = (v.x() * forward.x() + v.y() * forward.y()) / heading_norm;
   const btVector3& w = chassis->getAngularVelocity();
   ego.angular_velocity_rps = Eigen::Vector3d(w.x(), w.y(), w.z());
-  ego.yaw_rate_rps = w.z();
   ego.accel_mps2 = steps == 0 ? 0.0 : (ego.speed_mps - speed_before_mps) / dt;
   ego.steer_rad = steer_rad;
   ego.brake_mps2 = brake_mps2;

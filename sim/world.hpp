@@ -30,7 +30,6 @@ struct EgoState {
   double vy_mps = 0.0;
   double vz_mps = 0.0;     ///< Heave: the body centre's vertical velocity.
   double speed_mps = 0.0;  ///< Signed along the heading.
-  double yaw_rate_rps = 0.0;
   /// The body's angular velocity in world axes (rad/s): yaw rate about z, and the pitch and roll
   /// of braking, accelerating and cornering about the horizontal axes.
   Eigen::Vector3d angular_velocity_rps = Eigen::Vector3d::Zero();
@@ -41,6 +40,8 @@ struct EgoState {
   /// Body frame to world; its origin is at road level under the body centre when at rest (the
   /// frame CameraMount uses), and z_m is that origin's height (0 at rest).
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+
+  [[nodiscard]] double yaw_rate_rps() const { return angular_velocity_rps.z(); }
 };
 
 /// An actor's true state after the last step.

@@ -135,7 +135,6 @@ TEST(CameraMotionTest, PitchAndHeaveOfTheBodyMoveTheCamera) {
   EgoState ego;
   ego.vx_mps = 10.0;
   ego.vz_mps = -0.2;
-  ego.yaw_rate_rps = 0.05;
   ego.angular_velocity_rps = Eigen::Vector3d(0.0, 0.15, 0.05);  // nose down, turning left
   const CameraMotion m = CameraMotionOf(camera, ego);
   EXPECT_EQ(m.angular, ego.angular_velocity_rps);

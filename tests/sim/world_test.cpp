@@ -195,7 +195,7 @@ TEST(WorldTest, SteadyCorneringMatchesTheBicycleModel) {
   const double v = world.ego().speed_mps;
   EXPECT_GT(v, 9.5);
   const double expected = v * std::tan(delta) / s.ego.wheelbase_m;
-  EXPECT_NEAR(world.ego().yaw_rate_rps, expected, 0.1 * expected);
+  EXPECT_NEAR(world.ego().yaw_rate_rps(), expected, 0.1 * expected);
   EXPECT_GT(world.ego().y_m, 1.0);  // Positive steer turns left.
 }
 
@@ -741,12 +741,36 @@ TEST(WorldTest, DeterministicBitIdentical) {
     w2.Step();
     const EgoState& e1 = w1.ego();
     const EgoState& e2 = w2.ego();
-    const double f1[] = {e1.x_m,        e1.y_m,       e1.z_m,        e1.yaw_rad,
-                         e1.vx_mps,     e1.vy_mps,    e1.speed_mps,  e1.yaw_rate_rps,
-                         e1.accel_mps2, e1.steer_rad, e1.brake_mps2, e1.throttle};
-    const double f2[] = {e2.x_m,        e2.y_m,       e2.z_m,        e2.yaw_rad,
-                         e2.vx_mps,     e2.vy_mps,    e2.speed_mps,  e2.yaw_rate_rps,
-                         e2.accel_mps2, e2.steer_rad, e2.brake_mps2, e2.throttle};
+    const double f1[] = {e1.x_m,
+                         e1.y_m,
+                         e1.z_m,
+                         e1.yaw_rad,
+                         e1.vx_mps,
+                         e1.vy_mps,
+                         e1.vz_mps,
+                         e1.speed_mps,
+                         e1.angular_velocity_rps.x(),
+                         e1.angular_velocity_rps.y(),
+                         e1.angular_velocity_rps.z(),
+                         e1.accel_mps2,
+                         e1.steer_rad,
+                         e1.brake_mps2,
+                         e1.throttle};
+    const double f2[] = {e2.x_m,
+                         e2.y_m,
+                         e2.z_m,
+                         e2.yaw_rad,
+                         e2.vx_mps,
+                         e2.vy_mps,
+                         e2.vz_mps,
+                         e2.speed_mps,
+                         e2.angular_velocity_rps.x(),
+                         e2.angular_velocity_rps.y(),
+                         e2.angular_velocity_rps.z(),
+                         e2.accel_mps2,
+                         e2.steer_rad,
+                         e2.brake_mps2,
+                         e2.throttle};
     ASSERT_EQ(std::memcmp(f1, f2, sizeof(f1)), 0) << "step " << i;
     ASSERT_EQ(std::memcmp(e1.pose.matrix().data(), e2.pose.matrix().data(), 16 * sizeof(double)),
               0);

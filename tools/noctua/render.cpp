@@ -91,7 +91,7 @@ std::string TruthLine(const sim::Scenario& scenario, const sim::GroundTruthRow& 
         {"y_m", row.ego.y_m},
         {"yaw_rad", row.ego.yaw_rad},
         {"speed_mps", row.ego.speed_mps},
-        {"yaw_rate_rps", row.ego.yaw_rate_rps}}},
+        {"yaw_rate_rps", row.ego.yaw_rate_rps()}}},
       {"camera",
        {{"position_m", {c.x(), c.y(), c.z()}}, {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}}}},
       {"actors", actors}};
