@@ -143,20 +143,17 @@ constexpr const char* kVertexShader = R"(#version 450 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in float a_albedo;
-layout(location = 3) in float a_kind;
-layout(location = 4) in uint a_id;
+layout(location = 3) in uint a_id;
 uniform mat4 u_view;
 uniform mat4 u_projection;
 out vec3 v_position;
 out vec3 v_normal;
 flat out float v_albedo;
-flat out float v_kind;
 flat out uint v_id;
 void main() {
   v_position = a_position;
   v_normal = a_normal;
   v_albedo = a_albedo;
-  v_kind = a_kind;
   v_id = a_id;
   gl_Position = u_projection * (u_view * vec4(a_position, 1.0));
 }
@@ -167,7 +164,6 @@ constexpr const char* kFragmentShader = R"(
 in vec3 v_position;
 in vec3 v_normal;
 flat in float v_albedo;
-flat in float v_kind;
 flat in uint v_id;
 layout(location = 0) out float o_lux;
 layout(location = 1) out float o_depth;
@@ -177,29 +173,27 @@ uniform vec3 u_camera;
 uniform float u_ambient_lux;
 uniform int u_lamp_count;
 uniform vec4 u_lamps[MAX_LAMPS];  // xyz: position, w: intensity (cd).
-uniform int u_beam;               // 0 off, 1 low, 2 high.
 uniform vec3 u_headlights[2];
 uniform mat3 u_world_to_body;
-uniform vec4 u_road;   // asphalt albedo, texture amplitude, marking albedo, markings (0 / 1)
+uniform vec4 u_road;   // asphalt albedo, texture amplitude, marking albedo, unused
 uniform vec4 u_lanes;  // first lane boundary y, lane width, lane count, unused
 uniform float u_pavement_amplitude;
-uniform int u_shadows;       // 1: look the headlights' shadow maps up.
 uniform mat4 u_light[2];     // World to each headlight's shadow clip space.
 uniform sampler2D u_shadow0;  // Depth of the actors seen from each headlight.
 uniform sampler2D u_shadow1;
-// The street lamps' illuminance on the ground, baked per texel: at road level and at the kerb's
-// height; (x0, y0, 1 / (dx nx), 1 / (dy ny)) and the half-texel offsets (0.5 / nx, 0.5 / ny).
-uniform int u_use_lightmap;
-uniform sampler2D u_lightmap0;
-uniform sampler2D u_lightmap1;
+// The street lamps' illuminance on the ground, baked per texel at the height of this program's
+// surfaces (road level or the kerb's); (x0, y0, 1 / (dx nx), 1 / (dy ny)) and the half-texel
+// offsets (0.5 / nx, 0.5 / ny).
+uniform sampler2D u_lightmap_texture;
 uniform vec4 u_lightmap;
 uniform vec2 u_lightmap_half;
-uniform float u_kerb_height;
 
 // 1 when nothing in the headlight's shadow map is nearer the lamp than the point (or the point is
 // outside the map), else 0. Depths are compared as distances along the lamp's axis, with a bias.
 float Lit(int h, vec3 p) {
-  if (u_shadows == 0) return 1.0;
+#if !SHADOWS
+  return 1.0;
+#endif
   vec4 c = u_light[h] * vec4(p, 1.0);
   if (c.w <= 0.0) return 1.0;
   vec3 ndc = c.xyz / c.w;
@@ -296,52 +290,76 @@ float Headlight(vec3 d) {
   if (az < 0.0) cut = min(-CUTOFF + tan(KERB_RISE) * (-az), KERB_RISE_MAX);
   float over = max(abs(az) - BEAM_FLAT, 0.0) / BEAM_SPREAD;
   float cd = (el < cut ? LOW_CD : GLARE_CD) * exp(-0.5 * over * over);
-  if (u_beam == 2) {
-    vec2 q = vec2(az / HIGH_SIGMA_AZ, el / HIGH_SIGMA_EL);
-    cd += HIGH_CD * exp(-0.5 * dot(q, q));
-  }
+#if BEAM == 2
+  vec2 q = vec2(az / HIGH_SIGMA_AZ, el / HIGH_SIGMA_EL);
+  cd += HIGH_CD * exp(-0.5 * dot(q, q));
+#endif
   return cd;
 }
 
 void main() {
   vec3 n = normalize(v_normal);
+#if SURFACE == 1
+  float albedo = u_road.x * Texture(v_position.xy, u_road.y);
+#if MARKINGS
+  albedo = mix(albedo, u_road.z, MarkingCover(v_position.xy));
+#endif
+#elif SURFACE == 2
+  float albedo = v_albedo * Texture(v_position.xy + v_position.zz, u_pavement_amplitude);
+#else
   float albedo = v_albedo;
-  if (v_kind == 1.0) {
-    albedo = u_road.x * Texture(v_position.xy, u_road.y);
-    if (u_road.w > 0.5) albedo = mix(albedo, u_road.z, MarkingCover(v_position.xy));
-  } else if (v_kind == 2.0) {
-    albedo *= Texture(v_position.xy + v_position.zz, u_pavement_amplitude);
-  }
+#endif
   float e = u_ambient_lux;
-  if (u_use_lightmap == 1 && v_id == 0u && n.z > 0.999) {
-    // The ground: the baked street-lamp light, bilinear between texels.
-    vec2 st = (v_position.xy - u_lightmap.xy) * u_lightmap.zw + u_lightmap_half;
-    e += v_position.z > 0.5 * u_kerb_height ? texture(u_lightmap1, st).r
-                                            : texture(u_lightmap0, st).r;
-  } else {
-    for (int i = 0; i < u_lamp_count; ++i) {
-      vec3 l = u_lamps[i].xyz - v_position;
-      if (l.z <= 0.0) continue;  // Nothing above the lantern's horizontal.
-      float d2 = max(dot(l, l), 1e-2);
-      e += u_lamps[i].w * max(dot(n, l), 0.0) * inversesqrt(d2) / d2;
-    }
+#if LIGHTMAP
+  // The ground: the baked street-lamp light, bilinear between texels.
+  e += texture(u_lightmap_texture,
+               (v_position.xy - u_lightmap.xy) * u_lightmap.zw + u_lightmap_half).r;
+#else
+  for (int i = 0; i < u_lamp_count; ++i) {
+    vec3 l = u_lamps[i].xyz - v_position;
+    if (l.z <= 0.0) continue;  // Nothing above the lantern's horizontal.
+    float d2 = max(dot(l, l), 1e-2);
+    e += u_lamps[i].w * max(dot(n, l), 0.0) * inversesqrt(d2) / d2;
   }
-  if (u_beam > 0) {
-    for (int h = 0; h < 2; ++h) {
-      vec3 l = v_position - u_headlights[h];
-      float d2 = max(dot(l, l), 1e-2);
-      float cosine = max(-dot(n, l), 0.0) * inversesqrt(d2);
-      if (cosine > 0.0) e += Headlight(u_world_to_body * l) * cosine / d2 * Lit(h, v_position);
-    }
+#endif
+#if BEAM > 0
+  for (int h = 0; h < 2; ++h) {
+    vec3 l = v_position - u_headlights[h];
+    float d2 = max(dot(l, l), 1e-2);
+    float cosine = max(-dot(n, l), 0.0) * inversesqrt(d2);
+    if (cosine > 0.0) e += Headlight(u_world_to_body * l) * cosine / d2 * Lit(h, v_position);
   }
+#endif
   o_lux = albedo * e;
   o_depth = length(v_position - u_camera);
   o_id = v_id;
 }
 )";
 
-std::string FragmentSource() {
+// A fragment-shader variant, compiled with its features fixed: llvmpipe runs both sides of every
+// branch on a block of fragments (a uniform flag included), so a feature left out at compile time
+// is the only one that costs nothing.
+struct Variant {
+  int surface = 0;  // How the albedo is found: kPlain, kAsphalt or kPavement (as an int).
+  int light = 0;    // Street lamps: kLampLoop (summed per fragment) or a baked ground layer.
+  bool shadows = false;
+  int beam = 0;  // 0 off, 1 low, 2 high.
+  bool markings = false;
+};
+// Street-lamp light of a variant: summed per fragment, or one layer of the baked ground light.
+constexpr int kLampLoop = 0;
+constexpr int kLightmapRoad = 1;  // The ground at road level.
+constexpr int kLightmapKerb = 2;  // Pavement tops, at the kerb's height.
+constexpr int kSurfaces = 3;
+constexpr int kLights = 3;
+
+std::string FragmentSource(const Variant& variant) {
   std::string s = "#version 450 core\n";
+  s += "#define SURFACE " + std::to_string(variant.surface) + "\n";
+  s += "#define LIGHTMAP " + std::to_string(variant.light == kLampLoop ? 0 : 1) + "\n";
+  s += "#define SHADOWS " + std::to_string(variant.shadows ? 1 : 0) + "\n";
+  s += "#define BEAM " + std::to_string(variant.beam) + "\n";
+  s += "#define MARKINGS " + std::to_string(variant.markings ? 1 : 0) + "\n";
   auto define = [&](const char* name, double value) {
     s += "#define ";
     s += name;
@@ -478,17 +496,26 @@ std::array<Eigen::Vector3d, 2> HeadlightPositions(const Ego& ego) {
           Eigen::Vector3d(x, -kHeadlightHalfSpacingM, kHeadlightHeightM)};
 }
 
+// One linked variant of the scene program and where its uniforms are (-1 for those the variant
+// does not use: GL ignores a set at -1).
+struct SceneProgram {
+  GLuint id = 0;
+  GLint view = -1, projection = -1, camera = -1, ambient = -1, lamp_count = -1, lamps = -1,
+        headlights = -1, world_to_body = -1, road = -1, lanes = -1, pavement_amplitude = -1,
+        light = -1, lightmap = -1, lightmap_half = -1;
+};
+
 struct Renderer::Gl {
-  GLuint program = 0;
+  // The scene programs by variant (surface, light, shadows), linked when first drawn with.
+  std::array<SceneProgram, kSurfaces * kLights * 2> programs{};
   GLuint vao[2] = {0, 0};  // Static scene, actors.
   GLuint vbo[2] = {0, 0};
-  GLsizei count[2] = {0, 0};
+  // The static scene's vertices, grouped by (surface, light): the first vertex and the count.
+  std::array<GLint, kSurfaces * kLights> group_first{};
+  std::array<GLsizei, kSurfaces * kLights> group_count{};
+  GLsizei actor_count = 0;
   std::size_t dynamic_capacity = 0;
   std::unique_ptr<FloatTarget> target;
-  GLint u_view = -1, u_projection = -1, u_camera = -1, u_ambient = -1, u_lamp_count = -1,
-        u_lamps = -1, u_beam = -1, u_headlights = -1, u_world_to_body = -1, u_road = -1,
-        u_lanes = -1, u_pavement_amplitude = -1, u_shadows = -1, u_light = -1, u_shadow0 = -1,
-        u_shadow1 = -1;
   GLuint depth_program = 0;  // Shadow-map pass.
   GLint d_view = -1, d_projection = -1;
   GLuint shadow_fbo[2] = {0, 0};
@@ -497,12 +524,40 @@ struct Renderer::Gl {
   bool use_lightmap = false;
   float lightmap[4] = {0, 0, 0, 0};
   float lightmap_half[2] = {0, 0};
-  GLint u_use_lightmap = -1, u_lightmap0 = -1, u_lightmap1 = -1, u_lightmap = -1,
-        u_lightmap_half = -1, u_kerb_height = -1;
   std::vector<Eigen::Vector4d> lamps;  // All street lamps: position, intensity.
   std::vector<std::size_t> order;      // Scratch for choosing the nearest lamps.
   std::vector<float> lamp_uniform;
   Mesh actors;
+
+  // The scene program of a variant, linked on first use (the beam and the markings are the
+  // scenario's, the same for every variant).
+  const SceneProgram& Program(const GlFunctions& gl, const Variant& variant) {
+    SceneProgram& p = programs[static_cast<std::size_t>(
+        (variant.surface * kLights + variant.light) * 2 + (variant.shadows ? 1 : 0))];
+    if (p.id != 0) return p;
+    p.id = Link(gl, kVertexShader, FragmentSource(variant), "shader program");
+    auto at = [&](const char* name) { return gl.GetUniformLocation(p.id, name); };
+    p.view = at("u_view");
+    p.projection = at("u_projection");
+    p.camera = at("u_camera");
+    p.ambient = at("u_ambient_lux");
+    p.lamp_count = at("u_lamp_count");
+    p.lamps = at("u_lamps");
+    p.headlights = at("u_headlights");
+    p.world_to_body = at("u_world_to_body");
+    p.road = at("u_road");
+    p.lanes = at("u_lanes");
+    p.pavement_amplitude = at("u_pavement_amplitude");
+    p.light = at("u_light");
+    p.lightmap = at("u_lightmap");
+    p.lightmap_half = at("u_lightmap_half");
+    // Texture units: the shadow maps on 0 and 1, the ground light's two layers on 2 and 3.
+    gl.UseProgram(p.id);
+    gl.Uniform1i(at("u_shadow0"), 0);
+    gl.Uniform1i(at("u_shadow1"), 1);
+    gl.Uniform1i(at("u_lightmap_texture"), variant.light == kLightmapKerb ? 3 : 2);
+    return p;
+  }
 };
 
 Renderer::Renderer(const Scenario& scenario, GlContext& context)
@@ -527,32 +582,6 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
                           << scenario_.environment.ambient_lux);
   const GlFunctions& gl = context_.gl();
   context_.MakeCurrent();
-
-  // Shaders.
-  gl_->program = Link(gl, kVertexShader, FragmentSource(), "shader program");
-  const GLuint p = gl_->program;
-  gl_->u_view = gl.GetUniformLocation(p, "u_view");
-  gl_->u_projection = gl.GetUniformLocation(p, "u_projection");
-  gl_->u_camera = gl.GetUniformLocation(p, "u_camera");
-  gl_->u_ambient = gl.GetUniformLocation(p, "u_ambient_lux");
-  gl_->u_lamp_count = gl.GetUniformLocation(p, "u_lamp_count");
-  gl_->u_lamps = gl.GetUniformLocation(p, "u_lamps");
-  gl_->u_beam = gl.GetUniformLocation(p, "u_beam");
-  gl_->u_headlights = gl.GetUniformLocation(p, "u_headlights");
-  gl_->u_world_to_body = gl.GetUniformLocation(p, "u_world_to_body");
-  gl_->u_road = gl.GetUniformLocation(p, "u_road");
-  gl_->u_lanes = gl.GetUniformLocation(p, "u_lanes");
-  gl_->u_pavement_amplitude = gl.GetUniformLocation(p, "u_pavement_amplitude");
-  gl_->u_shadows = gl.GetUniformLocation(p, "u_shadows");
-  gl_->u_light = gl.GetUniformLocation(p, "u_light");
-  gl_->u_shadow0 = gl.GetUniformLocation(p, "u_shadow0");
-  gl_->u_shadow1 = gl.GetUniformLocation(p, "u_shadow1");
-  gl_->u_use_lightmap = gl.GetUniformLocation(p, "u_use_lightmap");
-  gl_->u_lightmap0 = gl.GetUniformLocation(p, "u_lightmap0");
-  gl_->u_lightmap1 = gl.GetUniformLocation(p, "u_lightmap1");
-  gl_->u_lightmap = gl.GetUniformLocation(p, "u_lightmap");
-  gl_->u_lightmap_half = gl.GetUniformLocation(p, "u_lightmap_half");
-  gl_->u_kerb_height = gl.GetUniformLocation(p, "u_kerb_height");
 
   // The shadow-map pass: depth only, into a 32-bit float depth texture per headlight.
   {
@@ -690,14 +719,33 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     gl.EnableVertexAttribArray(2);
     gl.VertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride, offset(offsetof(Vertex, albedo)));
     gl.EnableVertexAttribArray(3);
-    gl.VertexAttribPointer(3, 1, GL_FLOAT, GL_FALSE, stride, offset(offsetof(Vertex, kind)));
-    gl.EnableVertexAttribArray(4);
-    gl.VertexAttribIPointer(4, 1, GL_UNSIGNED_INT, stride, offset(offsetof(Vertex, id)));
+    gl.VertexAttribIPointer(3, 1, GL_UNSIGNED_INT, stride, offset(offsetof(Vertex, id)));
+  }
+  // The static triangles grouped by the program that draws them: the ground (id 0, facing up)
+  // reads the baked street-lamp light of its height, every other surface sums the lamps.
+  std::array<std::vector<Vertex>, kSurfaces * kLights> groups;
+  const std::vector<Vertex>& all = scene.vertices();
+  for (std::size_t t = 0; t + 3 <= all.size(); t += 3) {
+    const Vertex& v = all[t];
+    int light = kLampLoop;
+    if (gl_->use_lightmap && v.id == 0 && v.normal[2] > 0.999f) {
+      light = v.position[2] > 0.5 * kh ? kLightmapKerb : kLightmapRoad;
+    }
+    std::vector<Vertex>& group =
+        groups[static_cast<std::size_t>(static_cast<int>(v.kind) * kLights + light)];
+    group.insert(group.end(), all.begin() + static_cast<std::ptrdiff_t>(t),
+                 all.begin() + static_cast<std::ptrdiff_t>(t + 3));
+  }
+  std::vector<Vertex> grouped;
+  grouped.reserve(all.size());
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    gl_->group_first[k] = static_cast<GLint>(grouped.size());
+    gl_->group_count[k] = static_cast<GLsizei>(groups[k].size());
+    grouped.insert(grouped.end(), groups[k].begin(), groups[k].end());
   }
   gl.BindBuffer(GL_ARRAY_BUFFER, gl_->vbo[0]);
-  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(scene.vertices().size() * sizeof(Vertex)),
-                scene.vertices().data(), GL_STATIC_DRAW);
-  gl_->count[0] = static_cast<GLsizei>(scene.vertices().size());
+  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(grouped.size() * sizeof(Vertex)),
+                grouped.data(), GL_STATIC_DRAW);
   gl.BindVertexArray(0);
 
   gl_->target =
@@ -758,7 +806,9 @@ Renderer::~Renderer() {
   gl_->target.reset();
   gl.DeleteBuffers(2, gl_->vbo);
   gl.DeleteVertexArrays(2, gl_->vao);
-  gl.DeleteProgram(gl_->program);
+  for (const SceneProgram& p : gl_->programs) {
+    if (p.id != 0) gl.DeleteProgram(p.id);
+  }
   gl.DeleteFramebuffers(2, gl_->shadow_fbo);
   gl.DeleteTextures(2, gl_->shadow_texture);
   gl.DeleteTextures(2, gl_->lightmap_texture);
@@ -798,7 +848,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.BufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(dynamic.size() * sizeof(Vertex)),
                      dynamic.data());
   }
-  g.count[1] = static_cast<GLsizei>(dynamic.size());
+  g.actor_count = static_cast<GLsizei>(dynamic.size());
 
   // The nearest street lamps to the camera (ties by index, so the choice is deterministic).
   const Eigen::Isometry3d camera_pose = camera_.WorldPose(ego_pose);
@@ -825,7 +875,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   const std::array<Eigen::Vector3d, 2> heads = HeadlightPositions(scenario_.ego);
   std::array<Eigen::Vector3d, 2> heads_world;
   for (std::size_t h = 0; h < 2; ++h) heads_world[h] = ego_pose * heads[h];
-  const bool shadows = options_.headlight_shadows && beam != Headlights::kOff && g.count[1] > 0;
+  const bool shadows = options_.headlight_shadows && beam != Headlights::kOff && g.actor_count > 0;
   float light_uniform[32];
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LESS);
@@ -846,71 +896,79 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
       gl.Clear(GL_DEPTH_BUFFER_BIT);
       gl.UniformMatrix4fv(g.d_view, 1, GL_FALSE, identity.data());
       gl.UniformMatrix4fv(g.d_projection, 1, GL_FALSE, light.data());
-      gl.DrawArrays(GL_TRIANGLES, 0, g.count[1]);
+      gl.DrawArrays(GL_TRIANGLES, 0, g.actor_count);
     }
     gl.BindVertexArray(0);
   }
 
   g.target->Clear(static_cast<float>(options_.sky_lux), std::numeric_limits<float>::infinity(), 0u);
-  gl.UseProgram(g.program);
-  gl.Uniform1i(g.u_shadows, shadows ? 1 : 0);
-  gl.Uniform1i(g.u_use_lightmap, g.use_lightmap ? 1 : 0);
-  gl.Uniform1i(g.u_lightmap0, 2);
-  gl.Uniform1i(g.u_lightmap1, 3);
-  gl.Uniform1f(g.u_kerb_height, static_cast<float>(scenario_.environment.road.kerb_height_m));
   if (g.use_lightmap) {
-    gl.Uniform4f(g.u_lightmap, g.lightmap[0], g.lightmap[1], g.lightmap[2], g.lightmap[3]);
-    gl.Uniform2f(g.u_lightmap_half, g.lightmap_half[0], g.lightmap_half[1]);
     for (int k = 0; k < 2; ++k) {
       gl.ActiveTexture(static_cast<GLenum>(GL_TEXTURE2 + k));
       gl.BindTexture(GL_TEXTURE_2D, g.lightmap_texture[k]);
     }
-    gl.ActiveTexture(GL_TEXTURE0);
   }
-  gl.Uniform1i(g.u_shadow0, 0);
-  gl.Uniform1i(g.u_shadow1, 1);
   if (shadows) {
-    gl.UniformMatrix4fv(g.u_light, 2, GL_FALSE, light_uniform);
     for (int h = 0; h < 2; ++h) {
       gl.ActiveTexture(static_cast<GLenum>(GL_TEXTURE0 + h));
       gl.BindTexture(GL_TEXTURE_2D, g.shadow_texture[h]);
     }
-    gl.ActiveTexture(GL_TEXTURE0);
   }
+  gl.ActiveTexture(GL_TEXTURE0);
+
+  // This frame's uniforms, the same for every program.
   const std::array<float, 16> view = camera_.ViewMatrix(ego_pose);
   const std::array<float, 16> projection =
       render_camera_.ProjectionMatrix(options_.near_m, options_.far_m);
-  gl.UniformMatrix4fv(g.u_view, 1, GL_FALSE, view.data());
-  gl.UniformMatrix4fv(g.u_projection, 1, GL_FALSE, projection.data());
-  gl.Uniform3f(g.u_camera, static_cast<float>(eye.x()), static_cast<float>(eye.y()),
-               static_cast<float>(eye.z()));
-  gl.Uniform1f(g.u_ambient, static_cast<float>(scenario_.environment.ambient_lux));
-  gl.Uniform1i(g.u_lamp_count, static_cast<GLint>(lamp_count));
-  if (lamp_count > 0) {
-    gl.Uniform4fv(g.u_lamps, static_cast<GLsizei>(lamp_count), g.lamp_uniform.data());
-  }
-  gl.Uniform1i(g.u_beam, beam == Headlights::kOff ? 0 : (beam == Headlights::kLowBeam ? 1 : 2));
   float head_uniform[6];
   for (std::size_t h = 0; h < 2; ++h) {
     for (std::size_t c = 0; c < 3; ++c) {
       head_uniform[3 * h + c] = static_cast<float>(heads_world[h][static_cast<Eigen::Index>(c)]);
     }
   }
-  gl.Uniform3fv(g.u_headlights, 2, head_uniform);
   const Eigen::Matrix3f to_body = ego_pose.linear().transpose().cast<float>();  // Column-major.
-  gl.UniformMatrix3fv(g.u_world_to_body, 1, GL_FALSE, to_body.data());
   const Road& road = scenario_.environment.road;
-  gl.Uniform4f(g.u_road, static_cast<float>(road.albedo),
-               static_cast<float>(options_.road_texture_amplitude),
-               static_cast<float>(road.marking_albedo), road.markings ? 1.0f : 0.0f);
-  gl.Uniform4f(g.u_lanes, static_cast<float>(-0.5 * road.lane_width_m),
-               static_cast<float>(road.lane_width_m), static_cast<float>(road.lanes), 0.0f);
-  gl.Uniform1f(g.u_pavement_amplitude, static_cast<float>(options_.pavement_texture_amplitude));
-  for (int k = 0; k < 2; ++k) {
-    if (g.count[k] == 0) continue;
-    gl.BindVertexArray(g.vao[k]);
-    gl.DrawArrays(GL_TRIANGLES, 0, g.count[k]);
+  const int beam_index = beam == Headlights::kOff ? 0 : (beam == Headlights::kLowBeam ? 1 : 2);
+  auto draw = [&](int surface, int light, GLuint vao, GLint first, GLsizei count) {
+    if (count == 0) return;
+    const SceneProgram& p = g.Program(gl, {.surface = surface,
+                                           .light = light,
+                                           .shadows = shadows,
+                                           .beam = beam_index,
+                                           .markings = road.markings});
+    gl.UseProgram(p.id);
+    gl.UniformMatrix4fv(p.view, 1, GL_FALSE, view.data());
+    gl.UniformMatrix4fv(p.projection, 1, GL_FALSE, projection.data());
+    gl.Uniform3f(p.camera, static_cast<float>(eye.x()), static_cast<float>(eye.y()),
+                 static_cast<float>(eye.z()));
+    gl.Uniform1f(p.ambient, static_cast<float>(scenario_.environment.ambient_lux));
+    gl.Uniform1i(p.lamp_count, static_cast<GLint>(lamp_count));
+    if (lamp_count > 0) {
+      gl.Uniform4fv(p.lamps, static_cast<GLsizei>(lamp_count), g.lamp_uniform.data());
+    }
+    gl.Uniform3fv(p.headlights, 2, head_uniform);
+    gl.UniformMatrix3fv(p.world_to_body, 1, GL_FALSE, to_body.data());
+    gl.Uniform4f(p.road, static_cast<float>(road.albedo),
+                 static_cast<float>(options_.road_texture_amplitude),
+                 static_cast<float>(road.marking_albedo), 0.0f);
+    gl.Uniform4f(p.lanes, static_cast<float>(-0.5 * road.lane_width_m),
+                 static_cast<float>(road.lane_width_m), static_cast<float>(road.lanes), 0.0f);
+    gl.Uniform1f(p.pavement_amplitude, static_cast<float>(options_.pavement_texture_amplitude));
+    if (shadows) gl.UniformMatrix4fv(p.light, 2, GL_FALSE, light_uniform);
+    if (light != kLampLoop) {
+      gl.Uniform4f(p.lightmap, g.lightmap[0], g.lightmap[1], g.lightmap[2], g.lightmap[3]);
+      gl.Uniform2f(p.lightmap_half, g.lightmap_half[0], g.lightmap_half[1]);
+    }
+    gl.BindVertexArray(vao);
+    gl.DrawArrays(GL_TRIANGLES, first, count);
+  };
+  for (int surface = 0; surface < kSurfaces; ++surface) {
+    for (int light = 0; light < kLights; ++light) {
+      const auto k = static_cast<std::size_t>(surface * kLights + light);
+      draw(surface, light, g.vao[0], g.group_first[k], g.group_count[k]);
+    }
   }
+  draw(static_cast<int>(kPlain), kLampLoop, g.vao[1], 0, g.actor_count);
   gl.BindVertexArray(0);
   context_.CheckError("Renderer::Render");
   Frame& read = camera_.distorted() ? pinhole_frame_ : frame_;

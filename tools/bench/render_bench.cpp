@@ -26,6 +26,9 @@ void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shado
   sim::Renderer::Options options;
   options.headlight_shadows = shadows;
   sim::Renderer renderer(scenario, *context, options);
+  // One frame before the clock starts: llvmpipe compiles the shaders at their first draw (about
+  // 0.3 to 0.7 s), a cost of the first frame only (`noctua render` reports it in its wall time).
+  renderer.Render(*world);
   int64_t frames = 0;
   for (auto _ : state) {
     state.PauseTiming();
