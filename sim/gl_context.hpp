@@ -91,6 +91,7 @@ using GlProc = void (*)();
   X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                     \
   X(PFNGLTEXIMAGE2DPROC, TexImage2D)                           \
   X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                     \
+  X(PFNGLTEXIMAGE3DPROC, TexImage3D)                           \
   X(PFNGLTEXPARAMETERIPROC, TexParameteri)                     \
   X(PFNGLCREATESHADERPROC, CreateShader)                       \
   X(PFNGLSHADERSOURCEPROC, ShaderSource)                       \

@@ -46,14 +46,21 @@ struct Vertex {
   float position[3];
   float normal[3];
   float albedo;
-  float kind;
+  float kind;               // kPlain, kAsphalt, kPavement: which program draws it (not a GL input).
+  float texture_amplitude;  // Of the non-asphalt texture: 0 (plain) or the pavement's.
   uint32_t id;
 };
-static_assert(sizeof(Vertex) == 36);
+static_assert(sizeof(Vertex) == 40);
 
 class Mesh {
  public:
   void Clear() { vertices_.clear(); }
+  // The non-asphalt texture's amplitude of every vertex of the given kind (0 until set).
+  void SetTextureAmplitude(float kind, float amplitude) {
+    for (Vertex& v : vertices_) {
+      if (v.kind == kind) v.texture_amplitude = amplitude;
+    }
+  }
   const std::vector<Vertex>& vertices() const { return vertices_; }
 
   // A planar quad a, b, c, d (in order around it) with the given outward normal.
@@ -143,17 +150,20 @@ constexpr const char* kVertexShader = R"(#version 450 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in float a_albedo;
-layout(location = 3) in uint a_id;
+layout(location = 3) in float a_texture_amplitude;
+layout(location = 4) in uint a_id;
 uniform mat4 u_view;
 uniform mat4 u_projection;
 out vec3 v_position;
 out vec3 v_normal;
 flat out float v_albedo;
+flat out float v_texture_amplitude;
 flat out uint v_id;
 void main() {
   v_position = a_position;
   v_normal = a_normal;
   v_albedo = a_albedo;
+  v_texture_amplitude = a_texture_amplitude;
   v_id = a_id;
   gl_Position = u_projection * (u_view * vec4(a_position, 1.0));
 }
@@ -164,6 +174,7 @@ constexpr const char* kFragmentShader = R"(
 in vec3 v_position;
 in vec3 v_normal;
 flat in float v_albedo;
+flat in float v_texture_amplitude;
 flat in uint v_id;
 layout(location = 0) out float o_lux;
 layout(location = 1) out float o_depth;
@@ -177,16 +188,16 @@ uniform vec3 u_headlights[2];
 uniform mat3 u_world_to_body;
 uniform vec4 u_road;   // asphalt albedo, texture amplitude, marking albedo, unused
 uniform vec4 u_lanes;  // first lane boundary y, lane width, lane count, unused
-uniform float u_pavement_amplitude;
 uniform mat4 u_light[2];     // World to each headlight's shadow clip space.
 uniform sampler2D u_shadow0;  // Depth of the actors seen from each headlight.
 uniform sampler2D u_shadow1;
-// The street lamps' illuminance on the ground, baked per texel at the height of this program's
-// surfaces (road level or the kerb's); (x0, y0, 1 / (dx nx), 1 / (dy ny)) and the half-texel
-// offsets (0.5 / nx, 0.5 / ny).
-uniform sampler2D u_lightmap_texture;
+// The street lamps' illuminance on the ground, baked per texel: layer 0 at road level, layer 1 at
+// the kerb's height; (x0, y0, 1 / (dx nx), 1 / (dy ny)) and the half-texel offsets
+// (0.5 / nx, 0.5 / ny).
+uniform sampler2DArray u_lightmap_texture;
 uniform vec4 u_lightmap;
 uniform vec2 u_lightmap_half;
+uniform float u_kerb_height;
 
 // 1 when nothing in the headlight's shadow map is nearer the lamp than the point (or the point is
 // outside the map), else 0. Depths are compared as distances along the lamp's axis, with a bias.
@@ -304,16 +315,14 @@ void main() {
 #if MARKINGS
   albedo = mix(albedo, u_road.z, MarkingCover(v_position.xy));
 #endif
-#elif SURFACE == 2
-  float albedo = v_albedo * Texture(v_position.xy + v_position.zz, u_pavement_amplitude);
 #else
-  float albedo = v_albedo;
+  float albedo = v_albedo * Texture(v_position.xy + v_position.zz, v_texture_amplitude);
 #endif
   float e = u_ambient_lux;
 #if LIGHTMAP
   // The ground: the baked street-lamp light, bilinear between texels.
-  e += texture(u_lightmap_texture,
-               (v_position.xy - u_lightmap.xy) * u_lightmap.zw + u_lightmap_half).r;
+  vec2 st = (v_position.xy - u_lightmap.xy) * u_lightmap.zw + u_lightmap_half;
+  e += texture(u_lightmap_texture, vec3(st, v_position.z > 0.5 * u_kerb_height ? 1.0 : 0.0)).r;
 #else
   for (int i = 0; i < u_lamp_count; ++i) {
     vec3 l = u_lamps[i].xyz - v_position;
@@ -340,23 +349,26 @@ void main() {
 // branch on a block of fragments (a uniform flag included), so a feature left out at compile time
 // is the only one that costs nothing.
 struct Variant {
-  int surface = 0;  // How the albedo is found: kPlain, kAsphalt or kPavement (as an int).
-  int light = 0;    // Street lamps: kLampLoop (summed per fragment) or a baked ground layer.
+  int surface = 0;  // How the albedo is found: kTextured or kAsphaltSurface.
+  int light = 0;    // Street lamps: kLampLoop (summed per fragment) or kLightmap (baked).
   bool shadows = false;
   int beam = 0;  // 0 off, 1 low, 2 high.
   bool markings = false;
 };
 // Street-lamp light of a variant: summed per fragment, or one layer of the baked ground light.
+// Albedo of a variant: the vertex's times its texture of the vertex's amplitude (pavement, kerbs;
+// plain surfaces at amplitude 0), or the road's asphalt texture and lane markings.
+constexpr int kTextured = 0;
+constexpr int kAsphaltSurface = 1;
 constexpr int kLampLoop = 0;
-constexpr int kLightmapRoad = 1;  // The ground at road level.
-constexpr int kLightmapKerb = 2;  // Pavement tops, at the kerb's height.
-constexpr int kSurfaces = 3;
-constexpr int kLights = 3;
+constexpr int kLightmap = 1;  // The ground (object id 0, facing up).
+constexpr int kSurfaces = 2;
+constexpr int kLights = 2;
 
 std::string FragmentSource(const Variant& variant) {
   std::string s = "#version 450 core\n";
   s += "#define SURFACE " + std::to_string(variant.surface) + "\n";
-  s += "#define LIGHTMAP " + std::to_string(variant.light == kLampLoop ? 0 : 1) + "\n";
+  s += "#define LIGHTMAP " + std::to_string(variant.light) + "\n";
   s += "#define SHADOWS " + std::to_string(variant.shadows ? 1 : 0) + "\n";
   s += "#define BEAM " + std::to_string(variant.beam) + "\n";
   s += "#define MARKINGS " + std::to_string(variant.markings ? 1 : 0) + "\n";
@@ -501,8 +513,8 @@ std::array<Eigen::Vector3d, 2> HeadlightPositions(const Ego& ego) {
 struct SceneProgram {
   GLuint id = 0;
   GLint view = -1, projection = -1, camera = -1, ambient = -1, lamp_count = -1, lamps = -1,
-        headlights = -1, world_to_body = -1, road = -1, lanes = -1, pavement_amplitude = -1,
-        light = -1, lightmap = -1, lightmap_half = -1;
+        headlights = -1, world_to_body = -1, road = -1, lanes = -1, light = -1, lightmap = -1,
+        lightmap_half = -1, kerb_height = -1;
 };
 
 struct Renderer::Gl {
@@ -520,7 +532,7 @@ struct Renderer::Gl {
   GLint d_view = -1, d_projection = -1;
   GLuint shadow_fbo[2] = {0, 0};
   GLuint shadow_texture[2] = {0, 0};
-  GLuint lightmap_texture[2] = {0, 0};  // Street lamps on the ground: road level, kerb height.
+  GLuint lightmap_texture = 0;  // Street lamps on the ground: layers at road level, kerb height.
   bool use_lightmap = false;
   float lightmap[4] = {0, 0, 0, 0};
   float lightmap_half[2] = {0, 0};
@@ -547,15 +559,15 @@ struct Renderer::Gl {
     p.world_to_body = at("u_world_to_body");
     p.road = at("u_road");
     p.lanes = at("u_lanes");
-    p.pavement_amplitude = at("u_pavement_amplitude");
+    p.kerb_height = at("u_kerb_height");
     p.light = at("u_light");
     p.lightmap = at("u_lightmap");
     p.lightmap_half = at("u_lightmap_half");
-    // Texture units: the shadow maps on 0 and 1, the ground light's two layers on 2 and 3.
+    // Texture units: the shadow maps on 0 and 1, the ground light on 2.
     gl.UseProgram(p.id);
     gl.Uniform1i(at("u_shadow0"), 0);
     gl.Uniform1i(at("u_shadow1"), 1);
-    gl.Uniform1i(at("u_lightmap_texture"), variant.light == kLightmapKerb ? 3 : 2);
+    gl.Uniform1i(at("u_lightmap_texture"), 2);
     return p;
   }
 };
@@ -668,8 +680,8 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     const double dy = std::max(kLightmapTexelM, (gy1 - gy0) / std::max(2, max_size - 1));
     const int nx = static_cast<int>(std::ceil((gx1 - gx0) / dx)) + 1;
     const int ny = static_cast<int>(std::ceil((gy1 - gy0) / dy)) + 1;
-    std::vector<float> texels(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny));
-    gl.GenTextures(2, gl_->lightmap_texture);
+    const std::size_t layer_texels = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
+    std::vector<float> texels(2 * layer_texels);
     for (int layer = 0; layer < 2; ++layer) {
       const double z = layer == 0 ? 0.0 : kh;
       for (int j = 0; j < ny; ++j) {
@@ -683,19 +695,21 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
             const double d2 = std::max(l.squaredNorm(), 1e-2);
             e += lamp.w() * l.z() / (d2 * std::sqrt(d2));
           }
-          texels[static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) +
+          texels[static_cast<std::size_t>(layer) * layer_texels +
+                 static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) +
                  static_cast<std::size_t>(i)] = static_cast<float>(e);
         }
       }
-      gl.BindTexture(GL_TEXTURE_2D, gl_->lightmap_texture[layer]);
-      gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_R32F, nx, ny, 0, GL_RED, GL_FLOAT, texels.data());
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     }
-    gl.BindTexture(GL_TEXTURE_2D, 0);
+    gl.GenTextures(1, &gl_->lightmap_texture);
+    gl.BindTexture(GL_TEXTURE_2D_ARRAY, gl_->lightmap_texture);
+    gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    gl.TexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_R32F, nx, ny, 2, 0, GL_RED, GL_FLOAT, texels.data());
+    gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    gl.BindTexture(GL_TEXTURE_2D_ARRAY, 0);
     gl_->use_lightmap = true;
     gl_->lightmap[0] = static_cast<float>(gx0);
     gl_->lightmap[1] = static_cast<float>(gy0);
@@ -719,20 +733,22 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     gl.EnableVertexAttribArray(2);
     gl.VertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride, offset(offsetof(Vertex, albedo)));
     gl.EnableVertexAttribArray(3);
-    gl.VertexAttribIPointer(3, 1, GL_UNSIGNED_INT, stride, offset(offsetof(Vertex, id)));
+    gl.VertexAttribPointer(3, 1, GL_FLOAT, GL_FALSE, stride,
+                           offset(offsetof(Vertex, texture_amplitude)));
+    gl.EnableVertexAttribArray(4);
+    gl.VertexAttribIPointer(4, 1, GL_UNSIGNED_INT, stride, offset(offsetof(Vertex, id)));
   }
   // The static triangles grouped by the program that draws them: the ground (id 0, facing up)
   // reads the baked street-lamp light of its height, every other surface sums the lamps.
   std::array<std::vector<Vertex>, kSurfaces * kLights> groups;
+  scene.SetTextureAmplitude(kPavement, static_cast<float>(options_.pavement_texture_amplitude));
   const std::vector<Vertex>& all = scene.vertices();
   for (std::size_t t = 0; t + 3 <= all.size(); t += 3) {
     const Vertex& v = all[t];
-    int light = kLampLoop;
-    if (gl_->use_lightmap && v.id == 0 && v.normal[2] > 0.999f) {
-      light = v.position[2] > 0.5 * kh ? kLightmapKerb : kLightmapRoad;
-    }
-    std::vector<Vertex>& group =
-        groups[static_cast<std::size_t>(static_cast<int>(v.kind) * kLights + light)];
+    const int light =
+        gl_->use_lightmap && v.id == 0 && v.normal[2] > 0.999f ? kLightmap : kLampLoop;
+    const int surface = v.kind == kAsphalt ? kAsphaltSurface : kTextured;
+    std::vector<Vertex>& group = groups[static_cast<std::size_t>(surface * kLights + light)];
     group.insert(group.end(), all.begin() + static_cast<std::ptrdiff_t>(t),
                  all.begin() + static_cast<std::ptrdiff_t>(t + 3));
   }
@@ -811,7 +827,7 @@ Renderer::~Renderer() {
   }
   gl.DeleteFramebuffers(2, gl_->shadow_fbo);
   gl.DeleteTextures(2, gl_->shadow_texture);
-  gl.DeleteTextures(2, gl_->lightmap_texture);
+  gl.DeleteTextures(1, &gl_->lightmap_texture);
   gl.DeleteProgram(gl_->depth_program);
 }
 
@@ -903,10 +919,8 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
 
   g.target->Clear(static_cast<float>(options_.sky_lux), std::numeric_limits<float>::infinity(), 0u);
   if (g.use_lightmap) {
-    for (int k = 0; k < 2; ++k) {
-      gl.ActiveTexture(static_cast<GLenum>(GL_TEXTURE2 + k));
-      gl.BindTexture(GL_TEXTURE_2D, g.lightmap_texture[k]);
-    }
+    gl.ActiveTexture(GL_TEXTURE2);
+    gl.BindTexture(GL_TEXTURE_2D_ARRAY, g.lightmap_texture);
   }
   if (shadows) {
     for (int h = 0; h < 2; ++h) {
@@ -953,7 +967,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
                  static_cast<float>(road.marking_albedo), 0.0f);
     gl.Uniform4f(p.lanes, static_cast<float>(-0.5 * road.lane_width_m),
                  static_cast<float>(road.lane_width_m), static_cast<float>(road.lanes), 0.0f);
-    gl.Uniform1f(p.pavement_amplitude, static_cast<float>(options_.pavement_texture_amplitude));
+    gl.Uniform1f(p.kerb_height, static_cast<float>(road.kerb_height_m));
     if (shadows) gl.UniformMatrix4fv(p.light, 2, GL_FALSE, light_uniform);
     if (light != kLampLoop) {
       gl.Uniform4f(p.lightmap, g.lightmap[0], g.lightmap[1], g.lightmap[2], g.lightmap[3]);
@@ -968,7 +982,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
       draw(surface, light, g.vao[0], g.group_first[k], g.group_count[k]);
     }
   }
-  draw(static_cast<int>(kPlain), kLampLoop, g.vao[1], 0, g.actor_count);
+  draw(kTextured, kLampLoop, g.vao[1], 0, g.actor_count);
   gl.BindVertexArray(0);
   context_.CheckError("Renderer::Render");
   Frame& read = camera_.distorted() ? pinhole_frame_ : frame_;
