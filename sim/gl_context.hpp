@@ -57,6 +57,7 @@ using GlProc = void (*)();
   X(PFNGLFINISHPROC, Finish)                                   \
   X(PFNGLFLUSHPROC, Flush)                                     \
   X(PFNGLVIEWPORTPROC, Viewport)                               \
+  X(PFNGLSCISSORPROC, Scissor)                                 \
   X(PFNGLENABLEPROC, Enable)                                   \
   X(PFNGLDISABLEPROC, Disable)                                 \
   X(PFNGLDEPTHFUNCPROC, DepthFunc)                             \

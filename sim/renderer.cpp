@@ -154,6 +154,7 @@ layout(location = 3) in float a_texture_amplitude;
 layout(location = 4) in uint a_id;
 uniform mat4 u_view;
 uniform mat4 u_projection;
+invariant gl_Position;  // The same depth from every program: a second pass rejects equal depth.
 out vec3 v_position;
 out vec3 v_normal;
 flat out float v_albedo;
@@ -461,6 +462,79 @@ GLuint Link(const GlFunctions& gl, const std::string& vertex, const std::string&
     NOCTUA_THROW_UNLESS(false, "Renderer: the " << what << " does not link: " << log);
   }
   return program;
+}
+
+// A rectangle of window pixels (GL: rows from the bottom).
+struct WindowRect {
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+};
+
+// The window rectangle outside which no actor shadows a headlight: the bounding box of the image
+// of every part's shadow volume from each lamp, a pixel wider each side. A part's shadow volume
+// (the points beyond the box on the rays from the lamp, down to the ground) is convex, the hull of
+// the box's corners and, per corner, where its ray meets the ground (z = 0, below every surface)
+// or, for a corner not below the lamp, the ray's direction at infinity; its image is the hull of
+// theirs. The whole window when a point of it is not in front of the camera.
+WindowRect ShadowWindow(const Camera& camera, const Eigen::Isometry3d& camera_pose,
+                        std::span<const Eigen::Vector3d> lamps,
+                        std::span<const std::vector<BodyPart>> parts) {
+  const WindowRect whole{0, 0, camera.width(), camera.height()};
+  const Eigen::Isometry3d to_optical = camera_pose.inverse();
+  const double f = camera.focal_px();
+  double u0 = std::numeric_limits<double>::infinity();
+  double v0 = u0;
+  double u1 = -u0;
+  double v1 = -u0;
+  bool bounded = true;
+  // A point (w = 1) or a direction (w = 0), in world.
+  auto add = [&](const Eigen::Vector3d& q, double w) {
+    const Eigen::Vector3d c = w > 0.0 ? Eigen::Vector3d(to_optical * q) : to_optical.linear() * q;
+    if (!(c.z() > 1e-6)) {
+      bounded = false;
+      return;
+    }
+    const double u = 0.5 * camera.width() + f * c.x() / c.z();
+    const double v = 0.5 * camera.height() + f * c.y() / c.z();
+    u0 = std::min(u0, u);
+    u1 = std::max(u1, u);
+    v0 = std::min(v0, v);
+    v1 = std::max(v1, v);
+  };
+  for (const std::vector<BodyPart>& actor : parts) {
+    for (const BodyPart& part : actor) {
+      for (int corner = 0; corner < 8 && bounded; ++corner) {
+        const Eigen::Vector3d local((corner & 1) ? part.half_extents.x() : -part.half_extents.x(),
+                                    (corner & 2) ? part.half_extents.y() : -part.half_extents.y(),
+                                    (corner & 4) ? part.half_extents.z() : -part.half_extents.z());
+        const Eigen::Vector3d c = part.pose * local;
+        add(c, 1.0);
+        for (const Eigen::Vector3d& lamp : lamps) {
+          if (c.z() < lamp.z()) {
+            add(lamp + (c - lamp) * (lamp.z() / (lamp.z() - c.z())), 1.0);
+          } else {
+            add(c - lamp, 0.0);
+          }
+        }
+      }
+      if (!bounded) return whole;
+    }
+  }
+  if (!(u0 <= u1)) return {};  // No parts.
+  // Pixel (u, v) covers window x in [u - 0.5, u + 0.5] ... and window y = height - v.
+  const auto clamp_x = [&](double x) {
+    return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(camera.width())));
+  };
+  const auto clamp_y = [&](double y) {
+    return static_cast<int>(std::clamp(y, 0.0, static_cast<double>(camera.height())));
+  };
+  const int x0 = clamp_x(std::floor(u0) - 1.0);
+  const int x1 = clamp_x(std::ceil(u1) + 1.0);
+  const int y0 = clamp_y(std::floor(camera.height() - v1) - 1.0);
+  const int y1 = clamp_y(std::ceil(camera.height() - v0) + 1.0);
+  return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
 }
 
 }  // namespace
@@ -943,11 +1017,12 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   const Eigen::Matrix3f to_body = ego_pose.linear().transpose().cast<float>();  // Column-major.
   const Road& road = scenario_.environment.road;
   const int beam_index = beam == Headlights::kOff ? 0 : (beam == Headlights::kLowBeam ? 1 : 2);
-  auto draw = [&](int surface, int light, GLuint vao, GLint first, GLsizei count) {
+  auto draw = [&](int surface, int light, bool with_shadows, GLuint vao, GLint first,
+                  GLsizei count) {
     if (count == 0) return;
     const SceneProgram& p = g.Program(gl, {.surface = surface,
                                            .light = light,
-                                           .shadows = shadows,
+                                           .shadows = with_shadows,
                                            .beam = beam_index,
                                            .markings = road.markings});
     gl.UseProgram(p.id);
@@ -968,7 +1043,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.Uniform4f(p.lanes, static_cast<float>(-0.5 * road.lane_width_m),
                  static_cast<float>(road.lane_width_m), static_cast<float>(road.lanes), 0.0f);
     gl.Uniform1f(p.kerb_height, static_cast<float>(road.kerb_height_m));
-    if (shadows) gl.UniformMatrix4fv(p.light, 2, GL_FALSE, light_uniform);
+    if (with_shadows) gl.UniformMatrix4fv(p.light, 2, GL_FALSE, light_uniform);
     if (light != kLampLoop) {
       gl.Uniform4f(p.lightmap, g.lightmap[0], g.lightmap[1], g.lightmap[2], g.lightmap[3]);
       gl.Uniform2f(p.lightmap_half, g.lightmap_half[0], g.lightmap_half[1]);
@@ -976,13 +1051,35 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.BindVertexArray(vao);
     gl.DrawArrays(GL_TRIANGLES, first, count);
   };
-  for (int surface = 0; surface < kSurfaces; ++surface) {
-    for (int light = 0; light < kLights; ++light) {
-      const auto k = static_cast<std::size_t>(surface * kLights + light);
-      draw(surface, light, g.vao[0], g.group_first[k], g.group_count[k]);
+  auto draw_static = [&](bool with_shadows) {
+    for (int surface = 0; surface < kSurfaces; ++surface) {
+      for (int light = 0; light < kLights; ++light) {
+        const auto k = static_cast<std::size_t>(surface * kLights + light);
+        draw(surface, light, with_shadows, g.vao[0], g.group_first[k], g.group_count[k]);
+      }
     }
+  };
+  // The static scene with the shadow lookups only where an actor's shadow can fall: that window
+  // first, then everything without them (the window's pixels, drawn at the same depth, stay).
+  WindowRect window;
+  if (shadows) {
+    window =
+        options_.shadow_window
+            ? ShadowWindow(render_camera_, render_camera_.WorldPose(ego_pose), heads_world, parts)
+            : WindowRect{0, 0, render_camera_.width(), render_camera_.height()};
   }
-  draw(kTextured, kLampLoop, g.vao[1], 0, g.actor_count);
+  const bool whole =
+      window.width == render_camera_.width() && window.height == render_camera_.height();
+  if (window.width > 0 && window.height > 0) {
+    if (!whole) {
+      gl.Enable(GL_SCISSOR_TEST);
+      gl.Scissor(window.x, window.y, window.width, window.height);
+    }
+    draw_static(true);
+    gl.Disable(GL_SCISSOR_TEST);
+  }
+  if (!whole) draw_static(false);
+  draw(kTextured, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
   gl.BindVertexArray(0);
   context_.CheckError("Renderer::Render");
   Frame& read = camera_.distorted() ? pinhole_frame_ : frame_;

@@ -98,6 +98,10 @@ class Renderer {
     /// Actors cast shadows of the headlights (a shadow map per lamp, 120 x 60 deg about the
     /// body's x, 512 x 256 texels); street lamps cast none.
     bool headlight_shadows = true;
+    /// Look the shadow maps up only inside the window where an actor's shadow can fall (the
+    /// image of its shadow volume); false looks them up at every pixel. The pixels are the
+    /// same either way; the window saves most of the lookups' cost.
+    bool shadow_window = true;
     double near_m = 0.1;  ///< Clip planes.
     double far_m = 1000.0;
     int max_street_lamps = 64;  ///< The nearest ones to the camera light each frame (1 .. 64).

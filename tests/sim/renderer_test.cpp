@@ -528,6 +528,55 @@ TEST(RendererTest, ABoxShadowsTheHeadlights) {
   }
 }
 
+// The shadow lookups restricted to the image of the actors' shadow volumes change no pixel: a
+// walking pedestrian ahead, near the car, beside the bonnet (its volume reaches behind the
+// camera: the whole window), and one past the image's edge; a box lower than the lamps (its
+// shadow ends where the rays over it meet the road); under the low and the high beam.
+TEST(RendererTest, TheShadowWindowChangesNoPixel) {
+  NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  struct Case {
+    double x, y;
+    bool box;
+    bool shadow_in_view;
+  };
+  for (const Headlights beam : {Headlights::kLowBeam, Headlights::kHighBeam}) {
+    for (const Case& c :
+         {Case{14.0, 0.5, false, true}, Case{6.0, -1.0, false, true}, Case{2.5, 1.6, false, true},
+          Case{8.0, 9.0, false, false}, Case{10.0, 0.0, true, true}}) {
+      Scenario s = Dark();
+      s.environment.ambient_lux = 0.1;
+      s.ego.headlights = beam;
+      Actor actor = Pedestrian(c.x, c.y);
+      if (c.box) {
+        actor.kind = ActorKind::kBox;
+        actor.height_m = 0.4;
+        actor.width_m = 3.0;
+        actor.depth_m = 0.2;
+      } else {
+        actor.path.kind = PathKind::kAlong;
+        actor.path.speed_mps = 1.4;
+      }
+      s.actors.push_back(actor);
+      World world(s);
+      for (int i = 0; i < 300; ++i) world.Step();  // Mid-stride.
+      std::vector<float> lux[3];
+      for (int k = 0; k < 3; ++k) {
+        Renderer::Options options;
+        options.shadow_window = k == 0;
+        options.headlight_shadows = k < 2;
+        Renderer renderer(s, *context, options);
+        lux[k] = renderer.Render(world).lux;
+      }
+      ASSERT_EQ(lux[0].size(), lux[1].size());
+      EXPECT_EQ(std::memcmp(lux[0].data(), lux[1].data(), lux[0].size() * sizeof(float)), 0)
+          << "actor at " << c.x << ", " << c.y;
+      if (c.shadow_in_view) {
+        EXPECT_NE(lux[1], lux[2]) << "actor at " << c.x << ", " << c.y;
+      }
+    }
+  }
+}
+
 TEST(RendererTest, HeadlightIntensityByDirection) {
   const double c = std::cos(kDeg);
   const double sn = std::sin(kDeg);
