@@ -108,11 +108,6 @@ bool HasExtension(const char* list, std::string_view name) {
 int ApplyThreads(int threads) {
   static std::mutex mutex;
   const std::lock_guard<std::mutex> lock(mutex);
-  // Mesa's shader disk cache would write under the user's home and run a thread of its own; a
-  // headless run compiles a handful of shaders once, so it is off unless the user asks for it.
-  if (std::getenv("MESA_SHADER_CACHE_DISABLE") == nullptr) {
-    NOCTUA_DEMAND(setenv("MESA_SHADER_CACHE_DISABLE", "true", 0) == 0);
-  }
   const char* env = std::getenv("LP_NUM_THREADS");
   if (env == nullptr || *env == '\0') {
     NOCTUA_DEMAND(setenv("LP_NUM_THREADS", std::to_string(threads).c_str(), 1) == 0);

@@ -16,9 +16,11 @@
 /// so that a sweep of one process per core does not run cores x cores threads. llvmpipe reads it
 /// once per backend, when the backend's screen is made by the first context of the process (the
 /// OSMesa screen and the EGL display are then kept until exit), so the first context fixes it;
-/// threads() reports the value in effect. Mesa's shader disk cache is switched off
-/// (MESA_SHADER_CACHE_DISABLE=true) unless the environment sets it. The first Create() sets
-/// these variables, so it must run before other threads start. One renderer per process; a
+/// threads() reports the value in effect. Mesa's shader disk cache is left as Mesa sets it: on,
+/// under $XDG_CACHE_HOME (or ~/.cache)/mesa_shader_cache, so that only the first run on a machine
+/// pays llvmpipe's compile of the renderer's shaders (about 0.7 s); MESA_SHADER_CACHE_DISABLE=true
+/// turns it off. The first Create() sets LP_NUM_THREADS, so it must run before other threads
+/// start. One renderer per process; a
 /// context is used from the thread that made it current.
 
 #include <GL/glcorearb.h>
