@@ -18,7 +18,7 @@
 /// OSMesa screen and the EGL display are then kept until exit), so the first context fixes it;
 /// threads() reports the value in effect. Mesa's shader disk cache is left as Mesa sets it: on,
 /// under $XDG_CACHE_HOME (or ~/.cache)/mesa_shader_cache, so that only the first run on a machine
-/// pays llvmpipe's compile of the renderer's shaders (about 0.7 s); MESA_SHADER_CACHE_DISABLE=true
+/// pays llvmpipe's compile of the renderer's shaders (about 1 s); MESA_SHADER_CACHE_DISABLE=true
 /// turns it off. The first Create() sets LP_NUM_THREADS, so it must run before other threads
 /// start. One renderer per process; a
 /// context is used from the thread that made it current.
