@@ -111,16 +111,19 @@ void AddFilterEval(CLI::App& parent) {
                      "recordings\n\n" +
                      eval::FilterRocSummaryMarkdown(curves) + "\n## Per recording\n" +
                      eval::FilterRocMarkdown(curves);
-    WriteFileAtomic(opts->out / "filter_roc.md", md);
-    WriteFileAtomic(opts->out / "filter_roc.json", CurvesJson(curves).dump(1));
+    // The table, the curves and the plot are moved into place together, once all are written.
+    StagedOutputs staged(opts->out);
+    WriteFileAtomic(staged.Path("filter_roc.md"), md);
+    WriteFileAtomic(staged.Path("filter_roc.json"), CurvesJson(curves).dump(1));
     if (!curves.empty()) {
       // The moving arm of the pick task is the closest to an obstacle seen by a still camera.
       std::string shown = curves.front().recording;
       for (const auto& c : curves) {
         if (c.recording.find("pick") != std::string::npos) shown = c.recording;
       }
-      PlotRoc(opts->out / "filter_roc.png", curves, shown);
+      PlotRoc(staged.Path("filter_roc.png"), curves, shown);
     }
+    staged.Commit({"filter_roc.png"}, "");
     std::cout << eval::FilterRocSummaryMarkdown(curves);
   });
 }
@@ -393,9 +396,12 @@ void AddRealismEval(CLI::App& parent) {
               << opts->duration_s << " s, " << options.recordings.size() << " recordings\n";
     const auto report = eval::RunRealism(options);
     const std::string md = eval::RealismMarkdown(report, options, command);
-    PlotRealism(opts->out / "realism.png", report, options);
-    WriteFilesAtomic({{opts->out / "realism.md", md},
-                      {opts->out / "realism.json", RealismJson(report, options).dump(1)}});
+    // The plot, the table and the figures are moved into place together, once all are written.
+    StagedOutputs staged(opts->out);
+    PlotRealism(staged.Path("realism.png"), report, options);
+    WriteFilesAtomic({{staged.Path("realism.md"), md},
+                      {staged.Path("realism.json"), RealismJson(report, options).dump(1)}});
+    staged.Commit({}, "");
     std::cout << eval::RealismTableMarkdown(report);
   });
 }
