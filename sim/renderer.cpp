@@ -473,17 +473,27 @@ struct WindowRect {
 };
 
 // The window rectangle outside which no actor shadows a headlight: the bounding box of the image
-// of every part's shadow volume from each lamp, a pixel wider each side. A part's shadow volume
-// (the points beyond the box on the rays from the lamp, down to the ground) is convex, the hull of
-// the box's corners and, per corner, where its ray meets the ground (z = 0, below every surface)
-// or, for a corner not below the lamp, the ray's direction at infinity; its image is the hull of
-// theirs. The whole window when a point of it is not in front of the camera.
+// of every part's shadow volume from each lamp, a pixel wider each side.
+// - A fragment reads the shadow-map texel it falls in, shadowed when the part covers that texel's
+//   centre, so the map's shadow reaches up to half a texel beyond the part: each box is first
+//   grown by a whole texel's width at its farthest from the lamp.
+// - The map looks along the lamps' axis (`forward`, the body's x): a box wholly behind a lamp's
+//   near plane casts nothing from it.
+// - The volume of a box from a lamp (the points beyond it on the rays from the lamp, above the
+//   ground) is convex: the hull of the box's corners, where the rays through the corners below
+//   the lamp meet the ground (z = 0, below every surface), and the directions at infinity of the
+//   rays through the corners not below it and of the level rays between one of those and one
+//   below. Its image is the hull of theirs.
+// The whole window when one of those points or directions is not in front of the camera.
 WindowRect ShadowWindow(const Camera& camera, const Eigen::Isometry3d& camera_pose,
-                        std::span<const Eigen::Vector3d> lamps,
+                        const Eigen::Vector3d& forward, std::span<const Eigen::Vector3d> lamps,
                         std::span<const std::vector<BodyPart>> parts) {
   const WindowRect whole{0, 0, camera.width(), camera.height()};
   const Eigen::Isometry3d to_optical = camera_pose.inverse();
   const double f = camera.focal_px();
+  // A texel's width across the axis per metre along it (the wider of the two directions).
+  constexpr double kTexelPerM =
+      std::max(2.0 * kShadowTanHalfX / kShadowWidth, 2.0 * kShadowTanHalfY / kShadowHeight);
   double u0 = std::numeric_limits<double>::infinity();
   double v0 = u0;
   double u1 = -u0;
@@ -503,27 +513,42 @@ WindowRect ShadowWindow(const Camera& camera, const Eigen::Isometry3d& camera_po
     v0 = std::min(v0, v);
     v1 = std::max(v1, v);
   };
+  std::array<Eigen::Vector3d, 8> corners;
   for (const std::vector<BodyPart>& actor : parts) {
     for (const BodyPart& part : actor) {
-      for (int corner = 0; corner < 8 && bounded; ++corner) {
-        const Eigen::Vector3d local((corner & 1) ? part.half_extents.x() : -part.half_extents.x(),
-                                    (corner & 2) ? part.half_extents.y() : -part.half_extents.y(),
-                                    (corner & 4) ? part.half_extents.z() : -part.half_extents.z());
-        const Eigen::Vector3d c = part.pose * local;
-        add(c, 1.0);
-        for (const Eigen::Vector3d& lamp : lamps) {
-          if (c.z() < lamp.z()) {
-            add(lamp + (c - lamp) * (lamp.z() / (lamp.z() - c.z())), 1.0);
-          } else {
-            add(c - lamp, 0.0);
+      for (const Eigen::Vector3d& lamp : lamps) {
+        const double reach = (part.pose.translation() - lamp).norm() + part.half_extents.norm();
+        const Eigen::Vector3d half =
+            part.half_extents + Eigen::Vector3d::Constant(kTexelPerM * reach);
+        bool in_front = false;
+        for (int k = 0; k < 8; ++k) {
+          const Eigen::Vector3d local((k & 1) ? half.x() : -half.x(),
+                                      (k & 2) ? half.y() : -half.y(),
+                                      (k & 4) ? half.z() : -half.z());
+          corners[static_cast<std::size_t>(k)] = part.pose * local;
+          in_front =
+              in_front || (corners[static_cast<std::size_t>(k)] - lamp).dot(forward) > kShadowNearM;
+        }
+        if (!in_front) continue;
+        for (const Eigen::Vector3d& c : corners) {
+          add(c, 1.0);
+          const Eigen::Vector3d d = c - lamp;
+          if (d.z() < 0.0) {
+            add(lamp + d * (lamp.z() / -d.z()), 1.0);
+            continue;
+          }
+          add(d, 0.0);
+          for (const Eigen::Vector3d& other : corners) {
+            const Eigen::Vector3d e = other - lamp;
+            if (e.z() < 0.0) add(d * -e.z() + e * d.z(), 0.0);
           }
         }
+        if (!bounded) return whole;
       }
-      if (!bounded) return whole;
     }
   }
-  if (!(u0 <= u1)) return {};  // No parts.
-  // Pixel (u, v) covers window x in [u - 0.5, u + 0.5] ... and window y = height - v.
+  if (!(u0 <= u1)) return {};  // Nothing casts a shadow.
+  // Window x = u, window y = height - v; a pixel more each side for the rounding.
   const auto clamp_x = [&](double x) {
     return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(camera.width())));
   };
@@ -918,6 +943,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
                                                      << scenario_.actors.size());
   const GlFunctions& gl = context_.gl();
   Gl& g = *gl_;
+  gl.Disable(GL_SCISSOR_TEST);  // Left on only if a frame before threw inside the window.
 
   // Actors.
   g.actors.Clear();
@@ -1063,11 +1089,12 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   // first, then everything without them (the window's pixels, drawn at the same depth, stay).
   WindowRect window;
   if (shadows) {
-    window =
-        options_.shadow_window
-            ? ShadowWindow(render_camera_, render_camera_.WorldPose(ego_pose), heads_world, parts)
-            : WindowRect{0, 0, render_camera_.width(), render_camera_.height()};
+    window = options_.shadow_window
+                 ? ShadowWindow(render_camera_, render_camera_.WorldPose(ego_pose),
+                                ego_pose.linear().col(0), heads_world, parts)
+                 : WindowRect{0, 0, render_camera_.width(), render_camera_.height()};
   }
+  shadow_window_ = {window.x, window.y, window.width, window.height};
   const bool whole =
       window.width == render_camera_.width() && window.height == render_camera_.height();
   if (window.width > 0 && window.height > 0) {

@@ -132,6 +132,10 @@ class Renderer {
 
   /// The last frame rendered.
   [[nodiscard]] const Frame& frame() const { return frame_; }
+  /// Where the last frame looked the headlight shadow maps up (Options::shadow_window), in
+  /// pixels of the rendered image with rows counted from the bottom, as GL counts them: x, y,
+  /// width, height; empty when it looked up none, the whole image when it could not bound them.
+  [[nodiscard]] std::array<int, 4> shadow_window() const { return shadow_window_; }
 
  private:
   struct Gl;
@@ -153,6 +157,7 @@ class Renderer {
   Frame pinhole_frame_;
   std::unique_ptr<Gl> gl_;
   Frame frame_;
+  std::array<int, 4> shadow_window_{};
 };
 
 }  // namespace noctua::sim

@@ -528,53 +528,106 @@ TEST(RendererTest, ABoxShadowsTheHeadlights) {
   }
 }
 
-// The shadow lookups restricted to the image of the actors' shadow volumes change no pixel: a
-// walking pedestrian ahead, near the car, beside the bonnet (its volume reaches behind the
-// camera: the whole window), and one past the image's edge; a box lower than the lamps (its
-// shadow ends where the rays over it meet the road); under the low and the high beam.
+// The shadow lookups restricted to the window where an actor's shadow can fall change no pixel:
+// a street with lamps, kerbs and markings; a level camera, one pitched up and rolled, one of a
+// long focal length; low and high beam; pedestrians walking ahead, crossing, beside the bonnet
+// (astride the lamps' plane, the ego's front at x = 0: rays through it run back past the camera,
+// the whole image), out of view and behind the lamps (no window), and a box lower than the lamps
+// (its shadow ends where the rays over it meet the road).
 TEST(RendererTest, TheShadowWindowChangesNoPixel) {
   NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  enum class Window { kPart, kWhole, kNone };
   struct Case {
+    const char* what;
     double x, y;
-    bool box;
-    bool shadow_in_view;
+    ActorKind kind;
+    PathKind path;
+    Window window;  // With the level camera.
   };
-  for (const Headlights beam : {Headlights::kLowBeam, Headlights::kHighBeam}) {
-    for (const Case& c :
-         {Case{14.0, 0.5, false, true}, Case{6.0, -1.0, false, true}, Case{2.5, 1.6, false, true},
-          Case{8.0, 9.0, false, false}, Case{10.0, 0.0, true, true}}) {
+  const Case cases[] = {
+      {"walking ahead", 14.0, 0.5, ActorKind::kPedestrian, PathKind::kAlong, Window::kPart},
+      {"walking near", 6.0, -1.0, ActorKind::kPedestrian, PathKind::kAlong, Window::kPart},
+      {"crossing", 9.0, 0.0, ActorKind::kPedestrian, PathKind::kCrossing, Window::kPart},
+      {"beside the bonnet", 0.0, 1.6, ActorKind::kPedestrian, PathKind::kStatic, Window::kWhole},
+      {"out of view", 8.0, 9.0, ActorKind::kPedestrian, PathKind::kStatic, Window::kNone},
+      {"behind the lamps", -2.5, 2.0, ActorKind::kPedestrian, PathKind::kStatic, Window::kNone},
+      {"low box", 10.0, 0.0, ActorKind::kBox, PathKind::kStatic, Window::kPart},
+  };
+  CameraMount tilted;
+  tilted.pitch_rad = 4.0 * kDeg;
+  tilted.roll_rad = 3.0 * kDeg;
+  CameraMount long_lens;
+  long_lens.pixel_pitch_m = 6e-6;  // f = 750 px.
+  int cases_run = 0;
+  for (const CameraMount& mount : {CameraMount{}, tilted, long_lens}) {
+    const bool level = mount.pitch_rad == 0.0 && mount.roll_rad == 0.0;
+    for (const Headlights beam : {Headlights::kLowBeam, Headlights::kHighBeam}) {
       Scenario s = Dark();
       s.environment.ambient_lux = 0.1;
+      s.environment.street_lamps.present = true;
+      s.environment.road.kerb_height_m = 0.12;
+      s.environment.road.markings = true;
       s.ego.headlights = beam;
-      Actor actor = Pedestrian(c.x, c.y);
-      if (c.box) {
-        actor.kind = ActorKind::kBox;
-        actor.height_m = 0.4;
-        actor.width_m = 3.0;
-        actor.depth_m = 0.2;
-      } else {
-        actor.path.kind = PathKind::kAlong;
+      s.ego.camera = mount;
+      s.actors.push_back(Pedestrian(0.0, 0.0));  // A slot for the parts given to Render.
+      s.actors.back().albedo = 0.5;
+      Renderer windowed(s, *context);
+      Renderer::Options everywhere_options;
+      everywhere_options.shadow_window = false;
+      Renderer everywhere(s, *context, everywhere_options);
+      Renderer::Options unshadowed_options;
+      unshadowed_options.headlight_shadows = false;
+      Renderer unshadowed(s, *context, unshadowed_options);
+      for (const Case& c : cases) {
+        Scenario with_actor = s;
+        Actor& actor = with_actor.actors.back();
+        actor = Pedestrian(c.x, c.y);
+        actor.kind = c.kind;
+        actor.path.kind = c.path;
         actor.path.speed_mps = 1.4;
-      }
-      s.actors.push_back(actor);
-      World world(s);
-      for (int i = 0; i < 300; ++i) world.Step();  // Mid-stride.
-      std::vector<float> lux[3];
-      for (int k = 0; k < 3; ++k) {
-        Renderer::Options options;
-        options.shadow_window = k == 0;
-        options.headlight_shadows = k < 2;
-        Renderer renderer(s, *context, options);
-        lux[k] = renderer.Render(world).lux;
-      }
-      ASSERT_EQ(lux[0].size(), lux[1].size());
-      EXPECT_EQ(std::memcmp(lux[0].data(), lux[1].data(), lux[0].size() * sizeof(float)), 0)
-          << "actor at " << c.x << ", " << c.y;
-      if (c.shadow_in_view) {
-        EXPECT_NE(lux[1], lux[2]) << "actor at " << c.x << ", " << c.y;
+        actor.path.lateral_start_m = 2.0;  // Crossing: in view from the start.
+        if (c.kind == ActorKind::kBox) {
+          actor.height_m = 0.4;
+          actor.width_m = 3.0;
+          actor.depth_m = 0.2;
+        }
+        World world(with_actor);
+        for (int i = 0; i < 300; ++i) world.Step();  // Mid-stride.
+        const std::vector<std::vector<BodyPart>> parts = {world.Parts(0)};
+        const Eigen::Isometry3d ego = world.ego().pose;
+        const std::vector<float> a = windowed.Render(ego, parts).lux;
+        const std::array<int, 4> window = windowed.shadow_window();
+        const std::vector<float> b = everywhere.Render(ego, parts).lux;
+        const std::vector<float> dark = unshadowed.Render(ego, parts).lux;
+        const std::string where = std::string(c.what) + ", camera pitch " +
+                                  std::to_string(mount.pitch_rad) + ", pitch " +
+                                  std::to_string(mount.pixel_pitch_m) + ", beam " +
+                                  (beam == Headlights::kLowBeam ? "low" : "high");
+        ASSERT_EQ(a.size(), b.size());
+        EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << where;
+        if (c.window == Window::kNone) {
+          EXPECT_EQ(window[2] * window[3], 0) << where;
+          EXPECT_EQ(a, dark) << where;
+        }
+        if (level && mount.pixel_pitch_m == CameraMount{}.pixel_pitch_m) {
+          // The level camera sees the shadows of those ahead of it.
+          if (c.window == Window::kPart) {
+            EXPECT_NE(a, dark) << where << ": no shadow in view";
+          }
+          const int area = window[2] * window[3];
+          if (c.window == Window::kWhole) {
+            EXPECT_EQ(area, 240 * 180) << where;
+          }
+          if (c.window == Window::kPart) {
+            EXPECT_GT(area, 0) << where;
+            EXPECT_LT(area, 240 * 180 / 2) << where;
+          }
+        }
+        ++cases_run;
       }
     }
   }
+  EXPECT_EQ(cases_run, 3 * 2 * 7);
 }
 
 TEST(RendererTest, HeadlightIntensityByDirection) {

@@ -7,6 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <memory>
 #include <string>
 
@@ -26,10 +27,19 @@ void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shado
   sim::Renderer::Options options;
   options.headlight_shadows = shadows;
   sim::Renderer renderer(scenario, *context, options);
-  // One frame before the clock starts: llvmpipe compiles the shaders at their first draw (about
-  // 0.3 to 0.7 s), a cost of the first frame only (`noctua render` reports it in its wall time).
+  // One frame before the clock starts: llvmpipe compiles each shader variant at its first draw
+  // (about 1 s for all of them, once per machine with Mesa's shader cache; `noctua render`
+  // counts it in its wall time). With shadows the first frame must look them up in a part of the
+  // image only, so that it draws with every variant the drive uses.
   renderer.Render(*world);
+  const std::array<int, 4> first_window = renderer.shadow_window();
+  if (shadows &&
+      (first_window[2] * first_window[3] == 0 || first_window[2] * first_window[3] == 240 * 180)) {
+    state.SkipWithError("the first frame's shadow window is not a part of the image");
+    return;
+  }
   int64_t frames = 0;
+  double window_share = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     // The first 6 s of the drive over and over (the crossing pedestrian arrives at 6 s).
@@ -38,8 +48,13 @@ void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shado
     state.ResumeTiming();
     const sim::Frame& frame = renderer.Render(*world);
     benchmark::DoNotOptimize(frame.lux.data());
+    const std::array<int, 4> window = renderer.shadow_window();
+    window_share += window[2] * window[3] / (240.0 * 180.0);
     ++frames;
   }
+  // The share of the image in which the frames looked the shadow maps up.
+  state.counters["shadow_window_share"] =
+      frames > 0 ? window_share / static_cast<double>(frames) : 0.0;
   state.counters["frames_per_s"] =
       benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   state.SetLabel(std::string(sim::ToString(context->backend())) + ", " + context->renderer());
