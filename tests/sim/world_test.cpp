@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -734,6 +735,24 @@ TEST(WorldTest, DeterministicBitIdentical) {
     if (step == 2000) w.Apply(Command{2'000'000, 0.0, 0.0, 2.0});
     if (step == 2600) w.Apply(Command{2'600'000, 0.0, 0.0, 8.0});
   };
+  // Every number of the ego's state but the pose (compared as a matrix).
+  auto fields = [](const EgoState& e) {
+    return std::array<double, 15>{e.x_m,
+                                  e.y_m,
+                                  e.z_m,
+                                  e.yaw_rad,
+                                  e.vx_mps,
+                                  e.vy_mps,
+                                  e.vz_mps,
+                                  e.speed_mps,
+                                  e.angular_velocity_rps.x(),
+                                  e.angular_velocity_rps.y(),
+                                  e.angular_velocity_rps.z(),
+                                  e.accel_mps2,
+                                  e.steer_rad,
+                                  e.brake_mps2,
+                                  e.throttle};
+  };
   for (int i = 0; i < 3000; ++i) {
     drive(w1, i);
     drive(w2, i);
@@ -741,37 +760,9 @@ TEST(WorldTest, DeterministicBitIdentical) {
     w2.Step();
     const EgoState& e1 = w1.ego();
     const EgoState& e2 = w2.ego();
-    const double f1[] = {e1.x_m,
-                         e1.y_m,
-                         e1.z_m,
-                         e1.yaw_rad,
-                         e1.vx_mps,
-                         e1.vy_mps,
-                         e1.vz_mps,
-                         e1.speed_mps,
-                         e1.angular_velocity_rps.x(),
-                         e1.angular_velocity_rps.y(),
-                         e1.angular_velocity_rps.z(),
-                         e1.accel_mps2,
-                         e1.steer_rad,
-                         e1.brake_mps2,
-                         e1.throttle};
-    const double f2[] = {e2.x_m,
-                         e2.y_m,
-                         e2.z_m,
-                         e2.yaw_rad,
-                         e2.vx_mps,
-                         e2.vy_mps,
-                         e2.vz_mps,
-                         e2.speed_mps,
-                         e2.angular_velocity_rps.x(),
-                         e2.angular_velocity_rps.y(),
-                         e2.angular_velocity_rps.z(),
-                         e2.accel_mps2,
-                         e2.steer_rad,
-                         e2.brake_mps2,
-                         e2.throttle};
-    ASSERT_EQ(std::memcmp(f1, f2, sizeof(f1)), 0) << "step " << i;
+    const std::array<double, 15> f1 = fields(e1);
+    const std::array<double, 15> f2 = fields(e2);
+    ASSERT_EQ(std::memcmp(f1.data(), f2.data(), sizeof(f1)), 0) << "step " << i;
     ASSERT_EQ(std::memcmp(e1.pose.matrix().data(), e2.pose.matrix().data(), 16 * sizeof(double)),
               0);
   }
