@@ -134,20 +134,32 @@ Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& p) const {
           y * radial + k_[2] * (r2 + 2.0 * y * y) + 2.0 * k_[3] * x * y};
 }
 
+std::array<double, 4> Camera::DistortJacobian(const Eigen::Vector2d& p) const {
+  if (!distorted_) return {1.0, 0.0, 0.0, 1.0};
+  const double x = p.x();
+  const double y = p.y();
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + r2 * (k_[0] + r2 * (k_[1] + r2 * k_[4]));
+  // d radial / d(r2); d(r2) / dx = 2 x.
+  const double slope = k_[0] + r2 * (2.0 * k_[1] + 3.0 * r2 * k_[4]);
+  const double p1 = k_[2];
+  const double p2 = k_[3];
+  const double cross = 2.0 * x * y * slope + 2.0 * p1 * x + 2.0 * p2 * y;
+  return {radial + 2.0 * x * x * slope + 2.0 * p1 * y + 6.0 * p2 * x, cross, cross,
+          radial + 2.0 * y * y * slope + 6.0 * p1 * y + 2.0 * p2 * x};
+}
+
 Eigen::Vector2d Camera::Undistort(const Eigen::Vector2d& d) const {
   if (!distorted_) return d;
-  // Newton's method on Distort(p) = d, from p = d, with the Jacobian by central differences.
+  // Newton's method on Distort(p) = d, from p = d.
   Eigen::Vector2d p = d;
   for (int i = 0; i < 50; ++i) {
     const Eigen::Vector2d f = Distort(p) - d;
     if (f.norm() < 1e-13) break;
-    constexpr double h = 1e-7;
-    Eigen::Matrix2d j;
-    j.col(0) =
-        (Distort(p + Eigen::Vector2d(h, 0.0)) - Distort(p - Eigen::Vector2d(h, 0.0))) / (2.0 * h);
-    j.col(1) =
-        (Distort(p + Eigen::Vector2d(0.0, h)) - Distort(p - Eigen::Vector2d(0.0, h))) / (2.0 * h);
-    p -= j.inverse() * f;
+    const std::array<double, 4> j = DistortJacobian(p);
+    Eigen::Matrix2d m;
+    m << j[0], j[1], j[2], j[3];
+    p -= m.inverse() * f;
   }
   return p;
 }

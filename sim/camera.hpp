@@ -55,6 +55,9 @@ class Camera {
   [[nodiscard]] bool distorted() const { return distorted_; }
   /// Normalised pinhole coordinates (X / Z, Y / Z) to where the lens puts them (Brown-Conrady).
   [[nodiscard]] Eigen::Vector2d Distort(const Eigen::Vector2d& undistorted) const;
+  /// The Jacobian of Distort at `undistorted` (row-major: d x_d / d x, d x_d / d y, d y_d / d x,
+  /// d y_d / d y); the identity for a pinhole.
+  [[nodiscard]] std::array<double, 4> DistortJacobian(const Eigen::Vector2d& undistorted) const;
   /// The inverse of Distort, by Newton's method (to 1e-12 inside the image).
   [[nodiscard]] Eigen::Vector2d Undistort(const Eigen::Vector2d& distorted) const;
   /// A pinhole camera on the same mount with the same focal length, large enough that its image

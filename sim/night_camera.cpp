@@ -178,46 +178,67 @@ CameraMotion CameraMotionOf(const Camera& camera, const EgoState& ego) {
   return m;
 }
 
+ImageFlowBound::ImageFlowBound(const Camera& camera, int stride)
+    : width_(camera.width()), height_(camera.height()), focal_px_(camera.focal_px()) {
+  NOCTUA_THROW_UNLESS(stride >= 1, "MaxImageFlow: stride must be >= 1, got " << stride);
+  const double cx = 0.5 * width_;
+  const double cy = 0.5 * height_;
+  for (int y = 0; y < height_; y += stride) {
+    for (int x = 0; x < width_; x += stride) {
+      Ray r;
+      r.index = static_cast<uint32_t>(y * width_ + x);
+      const Eigen::Vector2d n =
+          camera.Undistort(Eigen::Vector2d((x + 0.5 - cx) / focal_px_, (y + 0.5 - cy) / focal_px_));
+      r.x = n.x();
+      r.y = n.y();
+      r.norm = std::sqrt(1.0 + n.squaredNorm());
+      r.jacobian = camera.DistortJacobian(n);
+      rays_.push_back(r);
+    }
+  }
+}
+
+double ImageFlowBound::Max(const Eigen::Isometry3d& camera_pose, const CameraMotion& motion,
+                           const Frame& frame,
+                           std::span<const Eigen::Vector3d> actor_velocity) const {
+  NOCTUA_THROW_UNLESS(frame.width == width_ && frame.height == height_,
+                      "MaxImageFlow: a " << frame.width << " x " << frame.height << " frame for a "
+                                         << width_ << " x " << height_ << " camera");
+  const Eigen::Matrix3d to_optical = camera_pose.linear().transpose();
+  const Eigen::Vector3d w = to_optical * motion.angular;
+  const Eigen::Vector3d still = -(to_optical * motion.linear);
+  std::vector<Eigen::Vector3d> v_actor(actor_velocity.size());
+  for (std::size_t i = 0; i < v_actor.size(); ++i) v_actor[i] = to_optical * actor_velocity[i];
+  double max_flow2 = 0.0;
+  for (const Ray& r : rays_) {
+    // The point p = z q on the ray q = (x, y, 1), z its optical depth, moves at v = lin - w x p
+    // relative to the camera (lin: the camera's own motion, and an actor's on its pixels); its
+    // pinhole image (x, y) at ((v_x - x v_z) / z, (v_y - y v_z) / z) = (lin_x - x lin_z) / z -
+    // (c_x - x c_z) and likewise in y, with c = w x q. At infinity the first term vanishes.
+    const double depth = frame.depth_m[r.index];
+    double inv_z = 0.0;
+    Eigen::Vector3d lin = still;
+    if (std::isfinite(depth)) {
+      inv_z = r.norm / depth;
+      const uint32_t id = frame.object[r.index];
+      if (id >= 1 && id <= v_actor.size()) lin += v_actor[id - 1];
+    }
+    const double c_x = w.y() - w.z() * r.y;
+    const double c_y = w.z() * r.x - w.x();
+    const double c_z = w.x() * r.y - w.y() * r.x;
+    const double dx = (lin.x() - r.x * lin.z()) * inv_z - (c_x - r.x * c_z);
+    const double dy = (lin.y() - r.y * lin.z()) * inv_z - (c_y - r.y * c_z);
+    const double du = focal_px_ * (r.jacobian[0] * dx + r.jacobian[1] * dy);
+    const double dv = focal_px_ * (r.jacobian[2] * dx + r.jacobian[3] * dy);
+    max_flow2 = std::max(max_flow2, du * du + dv * dv);
+  }
+  return std::sqrt(max_flow2);
+}
+
 double MaxImageFlow(const Camera& camera, const Eigen::Isometry3d& camera_pose,
                     const CameraMotion& motion, const Frame& frame,
                     std::span<const Eigen::Vector3d> actor_velocity, int stride) {
-  NOCTUA_THROW_UNLESS(stride >= 1, "MaxImageFlow: stride must be >= 1, got " << stride);
-  NOCTUA_THROW_UNLESS(frame.width == camera.width() && frame.height == camera.height(),
-                      "MaxImageFlow: a " << frame.width << " x " << frame.height << " frame for a "
-                                         << camera.width() << " x " << camera.height()
-                                         << " camera");
-  const Eigen::Matrix3d to_optical = camera_pose.linear().transpose();
-  const Eigen::Vector3d w = to_optical * motion.angular;
-  const Eigen::Vector3d v_cam = to_optical * motion.linear;
-  std::vector<Eigen::Vector3d> v_actor(actor_velocity.size());
-  for (std::size_t i = 0; i < v_actor.size(); ++i) v_actor[i] = to_optical * actor_velocity[i];
-  const double f = camera.focal_px();
-  const double cx = 0.5 * camera.width();
-  const double cy = 0.5 * camera.height();
-  double max_flow2 = 0.0;
-  for (int y = 0; y < frame.height; y += stride) {
-    for (int x = 0; x < frame.width; x += stride) {
-      const std::size_t i = frame.Index(x, y);
-      const Eigen::Vector3d ray((x + 0.5 - cx) / f, (y + 0.5 - cy) / f, 1.0);
-      const double depth = frame.depth_m[i];
-      Eigen::Vector3d p;
-      Eigen::Vector3d v;  // The point's velocity relative to the camera, optical frame.
-      if (std::isfinite(depth)) {
-        p = ray * (depth / ray.norm());
-        v = -v_cam - w.cross(p);
-        const uint32_t id = frame.object[i];
-        if (id >= 1 && id <= v_actor.size()) v += v_actor[id - 1];
-      } else {
-        p = ray;  // At infinity only the rotation moves the image.
-        v = -w.cross(p);
-      }
-      const double inv_z = 1.0 / p.z();
-      const double du = f * (v.x() - p.x() * v.z() * inv_z) * inv_z;
-      const double dv = f * (v.y() - p.y() * v.z() * inv_z) * inv_z;
-      max_flow2 = std::max(max_flow2, du * du + dv * dv);
-    }
-  }
-  return std::sqrt(max_flow2);
+  return ImageFlowBound(camera, stride).Max(camera_pose, motion, frame, actor_velocity);
 }
 
 NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const SensorConfig& config,
@@ -226,7 +247,8 @@ NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const Sen
       config_(config),
       renderer_(scenario, context, renderer_options),
       emulator_(Resolution{renderer_.camera().width(), renderer_.camera().height()}, config.events,
-                DeriveSeed(seed, "camera/events")) {
+                DeriveSeed(seed, "camera/events")),
+      flow_bound_(renderer_.camera()) {
   CheckSampling(config_);
   if (config_.aps_enabled) {
     aps_.emplace(emulator_.resolution(), config_.aps, DeriveSeed(seed, "camera/aps"));
@@ -280,8 +302,8 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
     actor_velocity_[i] = gait * Eigen::Vector3d(a.vx_mps, a.vy_mps, 0.0);
   }
   const Camera& camera = renderer_.camera();
-  const double flow = MaxImageFlow(camera, camera.WorldPose(world.ego().pose),
-                                   CameraMotionOf(camera, world.ego()), frame, actor_velocity_);
+  const double flow = flow_bound_.Max(camera.WorldPose(world.ego().pose),
+                                      CameraMotionOf(camera, world.ego()), frame, actor_velocity_);
   const double by_flow =
       flow > 0.0 ? s.max_flow_px / flow : std::numeric_limits<double>::infinity();
   double by_log = std::numeric_limits<double>::infinity();

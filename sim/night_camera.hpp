@@ -73,10 +73,35 @@ struct CameraMotion {
 };
 [[nodiscard]] CameraMotion CameraMotionOf(const Camera& camera, const EgoState& ego);
 
-/// The largest image speed (px/s) over the pixels of frame, sampled every `stride` pixels in x
-/// and y: each pixel's surface point (from its depth; at infinity only the rotation counts)
-/// moving with velocity point_velocity(object id) (world frame, m/s) seen by a camera at
-/// camera_pose (optical to world) moving with motion.
+/// The largest image speed (px/s) over a camera's pixels, sampled every `stride` pixels in x and
+/// y: each pixel's surface point (from the frame's depth; at infinity only the rotation counts)
+/// moving with its actor's velocity (actor_velocity[object id - 1], world frame, m/s; none for
+/// other ids) seen by the camera at camera_pose (optical to world) moving with motion. Through a
+/// distorting lens each pixel's ray is the undistorted one and its speed on the sensor is the
+/// pinhole image's speed times the distortion's Jacobian there. The rays and Jacobians are
+/// computed once, at construction.
+class ImageFlowBound {
+ public:
+  explicit ImageFlowBound(const Camera& camera, int stride = 2);
+  [[nodiscard]] double Max(const Eigen::Isometry3d& camera_pose, const CameraMotion& motion,
+                           const Frame& frame,
+                           std::span<const Eigen::Vector3d> actor_velocity) const;
+
+ private:
+  struct Ray {
+    uint32_t index = 0;  ///< Of the pixel in a frame.
+    double x = 0.0;      ///< The ray (x, y, 1) in the optical frame, undistorted.
+    double y = 0.0;
+    double norm = 1.0;                                      ///< |(x, y, 1)|.
+    std::array<double, 4> jacobian = {1.0, 0.0, 0.0, 1.0};  ///< Row-major; identity for a pinhole.
+  };
+  int width_ = 0;
+  int height_ = 0;
+  double focal_px_ = 0.0;
+  std::vector<Ray> rays_;
+};
+
+/// ImageFlowBound(camera, stride).Max(camera_pose, motion, frame, actor_velocity).
 [[nodiscard]] double MaxImageFlow(const Camera& camera, const Eigen::Isometry3d& camera_pose,
                                   const CameraMotion& motion, const Frame& frame,
                                   std::span<const Eigen::Vector3d> actor_velocity, int stride = 2);
@@ -156,6 +181,7 @@ class NightCamera {
   int64_t last_sample_ns_ = -1;
   std::vector<int32_t> ids_;
   std::vector<Eigen::Vector3d> actor_velocity_;
+  ImageFlowBound flow_bound_;
   std::vector<Event> events_;
   std::vector<EventLabel> labels_;
   std::vector<GroundTruthRow> truth_;

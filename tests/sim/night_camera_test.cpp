@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -169,6 +171,42 @@ TEST(MaxImageFlowTest, YawAtInfinityAndAnActorsOwnMotion) {
   // Its motion counts only on its own pixels.
   actor.object.assign(actor.object.size(), 0u);
   EXPECT_EQ(MaxImageFlow(camera, LookingAlongX(), CameraMotion{}, actor, v), 0.0);
+}
+
+// Through a distorting lens a pixel moves on the sensor by the distortion's Jacobian times its
+// pinhole motion: for a yawing camera and the sky, the bound matches central differences of where
+// Distort puts each sampled pixel's rotated ray, and differs from a pinhole's by more than 5 %.
+TEST(MaxImageFlowTest, ThroughADistortingLensTheSensorMotion) {
+  for (const std::array<double, 5> k : {std::array<double, 5>{0.3, 0.1, 0.0, 0.0, 0.0},
+                                        std::array<double, 5>{-0.25, 0.05, 0.004, -0.003, 0.0}}) {
+    CameraMount mount;
+    mount.distortion = k;
+    const Camera camera{mount};
+    const Frame sky = DepthFrame(240, 180, std::numeric_limits<float>::infinity());
+    CameraMotion yaw;
+    yaw.angular = Eigen::Vector3d(0.0, 0.05, 0.2);
+    const Eigen::Isometry3d pose = LookingAlongX();
+    const Eigen::Vector3d w = pose.linear().transpose() * yaw.angular;  // Optical frame.
+    const double f = camera.focal_px();
+    double expected = 0.0;
+    for (int y = 0; y < 180; y += 2) {
+      for (int x = 0; x < 240; x += 2) {
+        const Eigen::Vector2d nd((x + 0.5 - 120.0) / f, (y + 0.5 - 90.0) / f);
+        const Eigen::Vector3d q(camera.Undistort(nd).x(), camera.Undistort(nd).y(), 1.0);
+        // A direction fixed in the world turns the other way in the camera: dq/dt = -w x q.
+        auto on_sensor = [&](double t) {
+          const Eigen::Vector3d r = q - t * w.cross(q);
+          return Eigen::Vector2d(f * camera.Distort(Eigen::Vector2d(r.x() / r.z(), r.y() / r.z())));
+        };
+        constexpr double kDt = 1e-5;
+        expected = std::max(expected, ((on_sensor(kDt) - on_sensor(-kDt)) / (2.0 * kDt)).norm());
+      }
+    }
+    const double bound = MaxImageFlow(camera, pose, yaw, sky, {});
+    EXPECT_NEAR(bound, expected, 1e-5 * expected);
+    const double pinhole = MaxImageFlow(Camera{CameraMount{}}, pose, yaw, sky, {});
+    EXPECT_GT(std::abs(bound - pinhole), 0.05 * pinhole);
+  }
 }
 
 class NightCameraTest : public ::testing::Test {
