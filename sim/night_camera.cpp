@@ -212,9 +212,9 @@ double ImageFlowBound::Max(const Eigen::Isometry3d& camera_pose, const CameraMot
   double max_flow2 = 0.0;
   for (const Ray& r : rays_) {
     // The point p = z q on the ray q = (x, y, 1), z its optical depth, moves at v = lin - w x p
-    // relative to the camera (lin: the camera's own motion, and an actor's on its pixels); its
-    // pinhole image (x, y) at ((v_x - x v_z) / z, (v_y - y v_z) / z) = (lin_x - x lin_z) / z -
-    // (c_x - x c_z) and likewise in y, with c = w x q. At infinity the first term vanishes.
+    // relative to the camera (lin: minus the camera's own velocity, plus an actor's on its
+    // pixels); its pinhole image (x, y) moves at dx = (v_x - x v_z) / z = (lin_x - x lin_z) / z -
+    // (c_x - x c_z), likewise dy, with c = w x q. At infinity the first term vanishes.
     const double depth = frame.depth_m[r.index];
     double inv_z = 0.0;
     Eigen::Vector3d lin = still;
