@@ -39,6 +39,9 @@ constexpr double kShadowNearM = 0.05;
 constexpr double kShadowFarM = 300.0;
 constexpr double kShadowBiasRel = 1e-3;
 constexpr double kShadowBiasM = 0.02;
+// The headlight cache is filled again once the body's height or tilt moved by more than these.
+constexpr double kCacheHeightM = 1e-6;
+constexpr double kCacheTiltRad = 1e-9;
 
 constexpr const char* kDepthOnlyShader = "#version 450 core\nvoid main() {}\n";
 
@@ -177,9 +180,13 @@ in vec3 v_normal;
 flat in float v_albedo;
 flat in float v_texture_amplitude;
 flat in uint v_id;
+#if CACHE_PASS
+layout(location = 0) out vec2 o_headlights;
+#else
 layout(location = 0) out float o_lux;
 layout(location = 1) out float o_depth;
 layout(location = 2) out uint o_id;
+#endif
 
 uniform vec3 u_camera;
 uniform float u_ambient_lux;
@@ -198,6 +205,8 @@ uniform sampler2D u_shadow1;
 uniform sampler2DArray u_lightmap_texture;
 uniform vec4 u_lightmap;
 uniform vec2 u_lightmap_half;
+// Per pixel, each headlight's light on the ground plane z = 0 seen there, before its shadow.
+uniform sampler2D u_headlight_cache;
 uniform float u_kerb_height;
 
 // 1 when nothing in the headlight's shadow map is nearer the lamp than the point (or the point is
@@ -309,7 +318,18 @@ float Headlight(vec3 d) {
   return cd;
 }
 
+// Headlight h's light (lux) on the fragment's surface of normal n, before its shadow.
+float HeadlightOn(int h, vec3 n) {
+  vec3 l = v_position - u_headlights[h];
+  float d2 = max(dot(l, l), 1e-2);
+  float cosine = max(-dot(n, l), 0.0) * inversesqrt(d2);
+  return cosine > 0.0 ? Headlight(u_world_to_body * l) * cosine / d2 : 0.0;
+}
+
 void main() {
+#if CACHE_PASS
+  o_headlights = vec2(HeadlightOn(0, vec3(0.0, 0.0, 1.0)), HeadlightOn(1, vec3(0.0, 0.0, 1.0)));
+#else
   vec3 n = normalize(v_normal);
 #if SURFACE == 1
   float albedo = u_road.x * Texture(v_position.xy, u_road.y);
@@ -332,17 +352,17 @@ void main() {
     e += u_lamps[i].w * max(dot(n, l), 0.0) * inversesqrt(d2) / d2;
   }
 #endif
-#if BEAM > 0
-  for (int h = 0; h < 2; ++h) {
-    vec3 l = v_position - u_headlights[h];
-    float d2 = max(dot(l, l), 1e-2);
-    float cosine = max(-dot(n, l), 0.0) * inversesqrt(d2);
-    if (cosine > 0.0) e += Headlight(u_world_to_body * l) * cosine / d2 * Lit(h, v_position);
-  }
+#if BEAM > 0 && HEADLIGHT_CACHE
+  vec2 cached = texelFetch(u_headlight_cache, ivec2(gl_FragCoord.xy), 0).rg;
+  e += cached.x * Lit(0, v_position);
+  e += cached.y * Lit(1, v_position);
+#elif BEAM > 0
+  for (int h = 0; h < 2; ++h) e += HeadlightOn(h, n) * Lit(h, v_position);
 #endif
   o_lux = albedo * e;
   o_depth = length(v_position - u_camera);
   o_id = v_id;
+#endif
 }
 )";
 
@@ -355,6 +375,8 @@ struct Variant {
   bool shadows = false;
   int beam = 0;  // 0 off, 1 low, 2 high.
   bool markings = false;
+  bool headlight_cache = false;  // The headlights' light read from the per-pixel ground cache.
+  bool cache_pass = false;       // The program that fills that cache.
 };
 // Street-lamp light of a variant: summed per fragment, or one layer of the baked ground light.
 // Albedo of a variant: the vertex's times its texture of the vertex's amplitude (pavement, kerbs;
@@ -373,6 +395,8 @@ std::string FragmentSource(const Variant& variant) {
   s += "#define SHADOWS " + std::to_string(variant.shadows ? 1 : 0) + "\n";
   s += "#define BEAM " + std::to_string(variant.beam) + "\n";
   s += "#define MARKINGS " + std::to_string(variant.markings ? 1 : 0) + "\n";
+  s += "#define HEADLIGHT_CACHE " + std::to_string(variant.headlight_cache ? 1 : 0) + "\n";
+  s += "#define CACHE_PASS " + std::to_string(variant.cache_pass ? 1 : 0) + "\n";
   auto define = [&](const char* name, double value) {
     s += "#define ";
     s += name;
@@ -619,8 +643,19 @@ struct SceneProgram {
 struct Renderer::Gl {
   // The scene programs by variant (surface, light, shadows), linked when first drawn with.
   std::array<SceneProgram, kSurfaces * kLights * 2> programs{};
-  GLuint vao[2] = {0, 0};  // Static scene, actors.
-  GLuint vbo[2] = {0, 0};
+  GLuint vao[3] = {0, 0, 0};  // Static scene, actors, the ground plane of the headlight cache.
+  GLuint vbo[3] = {0, 0, 0};
+  // The headlights' light on the ground plane per pixel (Options::ground_headlight_cache): a
+  // function of the body's height and tilt only, since the camera and the lamps ride on it.
+  bool cache_enabled = false;
+  bool cache_valid = false;
+  double cache_height = 0.0;
+  Eigen::Vector3d cache_up = Eigen::Vector3d::Zero();  // The world's up in the body frame.
+  int64_t cache_passes = 0;
+  GLuint cache_texture = 0;
+  GLuint cache_fbo = 0;
+  GLuint cache_program = 0;
+  GLint c_view = -1, c_projection = -1, c_headlights = -1, c_world_to_body = -1;
   // The static scene's vertices, grouped by (surface, light): the first vertex and the count.
   std::array<GLint, kSurfaces * kLights> group_first{};
   std::array<GLsizei, kSurfaces * kLights> group_count{};
@@ -662,11 +697,12 @@ struct Renderer::Gl {
     p.light = at("u_light");
     p.lightmap = at("u_lightmap");
     p.lightmap_half = at("u_lightmap_half");
-    // Texture units: the shadow maps on 0 and 1, the ground light on 2.
+    // Texture units: the shadow maps on 0 and 1, the ground light on 2, the headlight cache on 4.
     gl.UseProgram(p.id);
     gl.Uniform1i(at("u_shadow0"), 0);
     gl.Uniform1i(at("u_shadow1"), 1);
     gl.Uniform1i(at("u_lightmap_texture"), 2);
+    gl.Uniform1i(at("u_headlight_cache"), 4);
     return p;
   }
 };
@@ -818,9 +854,9 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     gl_->lightmap_half[1] = static_cast<float>(0.5 / ny);
   }
 
-  gl.GenVertexArrays(2, gl_->vao);
-  gl.GenBuffers(2, gl_->vbo);
-  for (int k = 0; k < 2; ++k) {
+  gl.GenVertexArrays(3, gl_->vao);
+  gl.GenBuffers(3, gl_->vbo);
+  for (int k = 0; k < 3; ++k) {
     gl.BindVertexArray(gl_->vao[k]);
     gl.BindBuffer(GL_ARRAY_BUFFER, gl_->vbo[k]);
     const auto stride = static_cast<GLsizei>(sizeof(Vertex));
@@ -912,6 +948,37 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     }
   }
   gl_->lamp_uniform.resize(4 * kMaxLamps);
+
+  // The headlight cache: a two-channel float texture of the rendered image's size, filled by
+  // drawing the plane z = 0 far beyond the road with the cache program.
+  const Headlights beam = scenario_.ego.headlights;
+  gl_->cache_enabled = options_.ground_headlight_cache && beam != Headlights::kOff;
+  if (gl_->cache_enabled) {
+    Variant pass;
+    pass.beam = beam == Headlights::kLowBeam ? 1 : 2;
+    pass.cache_pass = true;
+    gl_->cache_program = Link(gl, kVertexShader, FragmentSource(pass), "headlight cache program");
+    gl_->c_view = gl.GetUniformLocation(gl_->cache_program, "u_view");
+    gl_->c_projection = gl.GetUniformLocation(gl_->cache_program, "u_projection");
+    gl_->c_headlights = gl.GetUniformLocation(gl_->cache_program, "u_headlights");
+    gl_->c_world_to_body = gl.GetUniformLocation(gl_->cache_program, "u_world_to_body");
+    gl.GenTextures(1, &gl_->cache_texture);
+    gl.BindTexture(GL_TEXTURE_2D, gl_->cache_texture);
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RG32F, render_camera_.width(), render_camera_.height(), 0,
+                  GL_RG, GL_FLOAT, nullptr);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    gl.BindTexture(GL_TEXTURE_2D, 0);
+    gl.GenFramebuffers(1, &gl_->cache_fbo);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, gl_->cache_fbo);
+    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gl_->cache_texture,
+                            0);
+    const GLenum colour = GL_COLOR_ATTACHMENT0;
+    gl.DrawBuffers(1, &colour);
+    NOCTUA_THROW_UNLESS(gl.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE,
+                        "Renderer: the headlight cache framebuffer is incomplete");
+    gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  }
   context_.CheckError("Renderer::Renderer");
 }
 
@@ -919,8 +986,11 @@ Renderer::~Renderer() {
   if (gl_ == nullptr) return;
   const GlFunctions& gl = context_.gl();
   gl_->target.reset();
-  gl.DeleteBuffers(2, gl_->vbo);
-  gl.DeleteVertexArrays(2, gl_->vao);
+  gl.DeleteBuffers(3, gl_->vbo);
+  gl.DeleteVertexArrays(3, gl_->vao);
+  if (gl_->cache_program != 0) gl.DeleteProgram(gl_->cache_program);
+  gl.DeleteFramebuffers(1, &gl_->cache_fbo);
+  gl.DeleteTextures(1, &gl_->cache_texture);
   for (const SceneProgram& p : gl_->programs) {
     if (p.id != 0) gl.DeleteProgram(p.id);
   }
@@ -929,6 +999,8 @@ Renderer::~Renderer() {
   gl.DeleteTextures(1, &gl_->lightmap_texture);
   gl.DeleteProgram(gl_->depth_program);
 }
+
+int64_t Renderer::headlight_cache_passes() const { return gl_->cache_passes; }
 
 const Frame& Renderer::Render(const World& world) {
   std::vector<std::vector<BodyPart>> parts(world.actors().size());
@@ -992,6 +1064,53 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   std::array<Eigen::Vector3d, 2> heads_world;
   for (std::size_t h = 0; h < 2; ++h) heads_world[h] = ego_pose * heads[h];
   const bool shadows = options_.headlight_shadows && beam != Headlights::kOff && g.actor_count > 0;
+  // This frame's uniforms, the same for every program.
+  const std::array<float, 16> view = camera_.ViewMatrix(ego_pose);
+  const std::array<float, 16> projection =
+      render_camera_.ProjectionMatrix(options_.near_m, options_.far_m);
+  float head_uniform[6];
+  for (std::size_t h = 0; h < 2; ++h) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      head_uniform[3 * h + c] = static_cast<float>(heads_world[h][static_cast<Eigen::Index>(c)]);
+    }
+  }
+  const Eigen::Matrix3f to_body = ego_pose.linear().transpose().cast<float>();  // Column-major.
+  if (g.cache_enabled) {
+    // The ground cache again when the body's height or tilt moved (braking pitches it).
+    const Eigen::Vector3d up = ego_pose.linear().transpose() * Eigen::Vector3d::UnitZ();
+    const double height = ego_pose.translation().z();
+    if (!g.cache_valid || std::abs(height - g.cache_height) > kCacheHeightM ||
+        (up - g.cache_up).norm() > kCacheTiltRad) {
+      // The plane z = 0 out to beyond the far plane around the ego.
+      Mesh plane;
+      const double r = options_.far_m * 1.1;
+      const double x = ego_pose.translation().x();
+      const double y = ego_pose.translation().y();
+      plane.Quad({x - r, y - r, 0.0}, {x + r, y - r, 0.0}, {x + r, y + r, 0.0}, {x - r, y + r, 0.0},
+                 Eigen::Vector3d::UnitZ(), 0.0, kPlain, 0);
+      gl.BindBuffer(GL_ARRAY_BUFFER, g.vbo[2]);
+      gl.BufferData(GL_ARRAY_BUFFER,
+                    static_cast<GLsizeiptr>(plane.vertices().size() * sizeof(Vertex)),
+                    plane.vertices().data(), GL_DYNAMIC_DRAW);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, g.cache_fbo);
+      gl.Viewport(0, 0, render_camera_.width(), render_camera_.height());
+      gl.Disable(GL_DEPTH_TEST);
+      const float zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+      gl.ClearBufferfv(GL_COLOR, 0, zero);
+      gl.UseProgram(g.cache_program);
+      gl.UniformMatrix4fv(g.c_view, 1, GL_FALSE, view.data());
+      gl.UniformMatrix4fv(g.c_projection, 1, GL_FALSE, projection.data());
+      gl.Uniform3fv(g.c_headlights, 2, head_uniform);
+      gl.UniformMatrix3fv(g.c_world_to_body, 1, GL_FALSE, to_body.data());
+      gl.BindVertexArray(g.vao[2]);
+      gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(plane.vertices().size()));
+      gl.BindVertexArray(0);
+      g.cache_valid = true;
+      g.cache_height = height;
+      g.cache_up = up;
+      ++g.cache_passes;
+    }
+  }
   float light_uniform[32];
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LESS);
@@ -1022,6 +1141,10 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.ActiveTexture(GL_TEXTURE2);
     gl.BindTexture(GL_TEXTURE_2D_ARRAY, g.lightmap_texture);
   }
+  if (g.cache_enabled) {
+    gl.ActiveTexture(GL_TEXTURE4);
+    gl.BindTexture(GL_TEXTURE_2D, g.cache_texture);
+  }
   if (shadows) {
     for (int h = 0; h < 2; ++h) {
       gl.ActiveTexture(static_cast<GLenum>(GL_TEXTURE0 + h));
@@ -1030,27 +1153,18 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   }
   gl.ActiveTexture(GL_TEXTURE0);
 
-  // This frame's uniforms, the same for every program.
-  const std::array<float, 16> view = camera_.ViewMatrix(ego_pose);
-  const std::array<float, 16> projection =
-      render_camera_.ProjectionMatrix(options_.near_m, options_.far_m);
-  float head_uniform[6];
-  for (std::size_t h = 0; h < 2; ++h) {
-    for (std::size_t c = 0; c < 3; ++c) {
-      head_uniform[3 * h + c] = static_cast<float>(heads_world[h][static_cast<Eigen::Index>(c)]);
-    }
-  }
-  const Eigen::Matrix3f to_body = ego_pose.linear().transpose().cast<float>();  // Column-major.
   const Road& road = scenario_.environment.road;
   const int beam_index = beam == Headlights::kOff ? 0 : (beam == Headlights::kLowBeam ? 1 : 2);
   auto draw = [&](int surface, int light, bool with_shadows, GLuint vao, GLint first,
                   GLsizei count) {
     if (count == 0) return;
-    const SceneProgram& p = g.Program(gl, {.surface = surface,
-                                           .light = light,
-                                           .shadows = with_shadows,
-                                           .beam = beam_index,
-                                           .markings = road.markings});
+    const SceneProgram& p =
+        g.Program(gl, {.surface = surface,
+                       .light = light,
+                       .shadows = with_shadows,
+                       .beam = beam_index,
+                       .markings = road.markings,
+                       .headlight_cache = surface == kAsphaltSurface && g.cache_enabled});
     gl.UseProgram(p.id);
     gl.UniformMatrix4fv(p.view, 1, GL_FALSE, view.data());
     gl.UniformMatrix4fv(p.projection, 1, GL_FALSE, projection.data());

@@ -30,6 +30,12 @@
 /// beyond each pavement, the lamp posts and every actor's World::Parts() boxes (albedo from the
 /// actor). The road runs from x = -50 m to road.length_m - 50 m.
 ///
+/// Speed (llvmpipe runs both sides of every branch of a block of fragments): the fragment shader
+/// is compiled in variants with each feature fixed; the shadow maps are looked up only inside the
+/// window where an actor's shadow can fall (Options::shadow_window); the headlights' light on the
+/// road is read per pixel from a cache of their light on the ground plane, filled again only when
+/// the body's height or tilt moves (Options::ground_headlight_cache).
+///
 /// Channels (FloatTarget): luminance = E_equiv (lux); depth = the distance from the camera centre
 /// to the surface along the pixel's ray (metres, +infinity where nothing is hit); object id = 0
 /// for background and static scenery, 1 + i for Scenario::actors[i], kLampPostIdBase + j for
@@ -102,6 +108,11 @@ class Renderer {
     /// image of its shadow volume); false looks them up at every pixel. The pixels are the
     /// same either way; the window saves most of the lookups' cost.
     bool shadow_window = true;
+    /// The headlights' light on the road read per pixel from a cache of their light on the
+    /// ground plane, filled again only when the body's height or tilt moves (the camera and the
+    /// lamps ride on the body, so each pixel sees the same point of the plane relative to them);
+    /// false computes it at every asphalt fragment. The two differ by float rounding only.
+    bool ground_headlight_cache = true;
     double near_m = 0.1;  ///< Clip planes.
     double far_m = 1000.0;
     int max_street_lamps = 64;  ///< The nearest ones to the camera light each frame (1 .. 64).
@@ -136,6 +147,8 @@ class Renderer {
   /// pixels of the rendered image with rows counted from the bottom, as GL counts them: x, y,
   /// width, height; empty when it looked up none, the whole image when it could not bound them.
   [[nodiscard]] std::array<int, 4> shadow_window() const { return shadow_window_; }
+  /// How often the headlight cache was filled (Options::ground_headlight_cache).
+  [[nodiscard]] int64_t headlight_cache_passes() const;
 
  private:
   struct Gl;

@@ -630,6 +630,49 @@ TEST(RendererTest, TheShadowWindowChangesNoPixel) {
   EXPECT_EQ(cases_run, 3 * 2 * 7);
 }
 
+// The headlights' light on the road read from the per-pixel ground cache matches the light
+// computed at every fragment, to float rounding: on the first frame, after the ego drove on and
+// turned (the cache is kept: the body's height and tilt are the same), and after it pitched (the
+// cache is filled again; kept, it would be off by percents).
+TEST(RendererTest, TheHeadlightCacheMatchesTheLightComputedPerFragment) {
+  NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  for (const Headlights beam : {Headlights::kLowBeam, Headlights::kHighBeam}) {
+    Scenario s = Dark();
+    s.environment.ambient_lux = 0.1;
+    s.environment.street_lamps.present = true;
+    s.environment.road.kerb_height_m = 0.12;
+    s.environment.road.markings = true;
+    s.ego.headlights = beam;
+    s.actors.push_back(Pedestrian(12.0, 0.5));
+    World world(s);
+    const std::vector<std::vector<BodyPart>> parts = {world.Parts(0)};
+    Renderer cached(s, *context);
+    Renderer::Options per_fragment_options;
+    per_fragment_options.ground_headlight_cache = false;
+    Renderer per_fragment(s, *context, per_fragment_options);
+    Eigen::Isometry3d pitched = Pose(3.0, 0.2, 0.02);
+    pitched.linear() =
+        pitched.linear() * Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const Eigen::Isometry3d poses[] = {Pose(0.0, 0.0, 0.0), Pose(3.0, 0.2, 0.02), pitched};
+    const int64_t passes_after[] = {1, 1, 2};
+    for (int k = 0; k < 3; ++k) {
+      const std::vector<float> a = cached.Render(poses[k], parts).lux;
+      const std::vector<float> b = per_fragment.Render(poses[k], parts).lux;
+      EXPECT_EQ(cached.headlight_cache_passes(), passes_after[k]) << "pose " << k;
+      EXPECT_EQ(per_fragment.headlight_cache_passes(), 0);
+      ASSERT_EQ(a.size(), b.size());
+      double worst = 0.0;
+      int lit = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        worst = std::max(worst, std::abs(a[i] - b[i]) / (b[i] + 1e-3));
+        if (b[i] > 1.0f) ++lit;
+      }
+      EXPECT_LT(worst, 1e-4) << "pose " << k << ", beam " << static_cast<int>(beam);
+      EXPECT_GT(lit, 1000) << "pose " << k;
+    }
+  }
+}
+
 TEST(RendererTest, HeadlightIntensityByDirection) {
   const double c = std::cos(kDeg);
   const double sn = std::sin(kDeg);
