@@ -48,6 +48,17 @@ Scenario Dark() {
   return s;
 }
 
+// A street at night: moonlight, street lamps, kerbs and lane markings, the ego's lamps on beam.
+Scenario LitStreet(Headlights beam) {
+  Scenario s = Dark();
+  s.environment.ambient_lux = 0.1;
+  s.environment.street_lamps.present = true;
+  s.environment.road.kerb_height_m = 0.12;
+  s.environment.road.markings = true;
+  s.ego.headlights = beam;
+  return s;
+}
+
 // A standing pedestrian named "ped" at (x, y).
 Actor Pedestrian(double x, double y) {
   Actor ped;
@@ -562,12 +573,7 @@ TEST(RendererTest, TheShadowWindowChangesNoPixel) {
   for (const CameraMount& mount : {CameraMount{}, tilted, long_lens}) {
     const bool level = mount.pitch_rad == 0.0 && mount.roll_rad == 0.0;
     for (const Headlights beam : {Headlights::kLowBeam, Headlights::kHighBeam}) {
-      Scenario s = Dark();
-      s.environment.ambient_lux = 0.1;
-      s.environment.street_lamps.present = true;
-      s.environment.road.kerb_height_m = 0.12;
-      s.environment.road.markings = true;
-      s.ego.headlights = beam;
+      Scenario s = LitStreet(beam);
       s.ego.camera = mount;
       s.actors.push_back(Pedestrian(0.0, 0.0));  // A slot for the parts given to Render.
       s.actors.back().albedo = 0.5;
@@ -637,12 +643,7 @@ TEST(RendererTest, TheShadowWindowChangesNoPixel) {
 TEST(RendererTest, TheHeadlightCacheMatchesTheLightComputedPerFragment) {
   NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
   for (const Headlights beam : {Headlights::kLowBeam, Headlights::kHighBeam}) {
-    Scenario s = Dark();
-    s.environment.ambient_lux = 0.1;
-    s.environment.street_lamps.present = true;
-    s.environment.road.kerb_height_m = 0.12;
-    s.environment.road.markings = true;
-    s.ego.headlights = beam;
+    Scenario s = LitStreet(beam);
     s.actors.push_back(Pedestrian(12.0, 0.5));
     World world(s);
     const std::vector<std::vector<BodyPart>> parts = {world.Parts(0)};
