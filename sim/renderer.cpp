@@ -16,7 +16,8 @@ namespace noctua::sim {
 namespace {
 
 constexpr int kMaxLamps = 64;
-// Surface kinds: how the fragment shader finds the albedo.
+// Surface kinds of the static scene: which program variant draws a surface and how it finds the
+// albedo (see Variant).
 constexpr float kPlain = 0.0f;     // The vertex albedo as it is.
 constexpr float kAsphalt = 1.0f;   // Road texture and lane markings.
 constexpr float kPavement = 2.0f;  // Pavement texture.
@@ -29,7 +30,6 @@ constexpr double kVergeWidthM = 30.0;
 constexpr double kRoadStartX = -50.0;
 constexpr double kSegmentM = 1000.0;      // Long surfaces are cut into pieces of this length.
 constexpr double kLightmapTexelM = 0.25;  // Street-lamp light on the ground, baked at this pitch.
-                                          // // Long surfaces are cut into pieces of this length.
 // Headlight shadow maps: a perspective view from each lamp along the body's x, 120 x 60 deg.
 constexpr int kShadowWidth = 512;  // 0.23 deg a texel.
 constexpr int kShadowHeight = 256;
