@@ -131,11 +131,27 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   params_.Validate();
   grid_w_ = (params_.resolution.width + params_.cell_px - 1) / params_.cell_px;
   grid_h_ = (params_.resolution.height + params_.cell_px - 1) / params_.cell_px;
-  sample_cells_ =
-      static_cast<int>(std::ceil(params_.sample_radius_px / static_cast<double>(params_.cell_px)));
-  const auto cells = static_cast<std::size_t>(grid_w_) * static_cast<std::size_t>(grid_h_);
+  // Per pixel column (row), the first and last grid column (row) within sample_radius_px.
+  const int reach = static_cast<int>(std::floor(params_.sample_radius_px));
+  for (int x = 0; x < params_.resolution.width; ++x) {
+    window_x_.push_back(static_cast<uint16_t>(std::max(0, x - reach) / params_.cell_px));
+    window_x_.push_back(
+        static_cast<uint16_t>(std::min(grid_w_ - 1, (x + reach) / params_.cell_px)));
+  }
+  for (int y = 0; y < params_.resolution.height; ++y) {
+    window_y_.push_back(static_cast<uint16_t>(std::max(0, y - reach) / params_.cell_px));
+    window_y_.push_back(
+        static_cast<uint16_t>(std::min(grid_h_ - 1, (y + reach) / params_.cell_px)));
+  }
+  // The grid has a border of one empty cell all round: every cell of the sensor has its eight
+  // neighbours, so the searches over cells need no bounds.
+  pad_w_ = grid_w_ + 2;
+  const auto w = static_cast<uint32_t>(pad_w_);
+  around_ = {0u - w - 1u, 0u - w, 0u - w + 1u, 0u - 1u, 1u, w - 1u, w, w + 1u};
+  const auto cells = static_cast<std::size_t>(pad_w_) * static_cast<std::size_t>(grid_h_ + 2);
   const std::size_t n = params_.reserve_events;
-  for (auto* v : {&px_, &py_, &pt_, &rho_}) v->reserve(n);
+  for (auto* v : {&px_, &py_, &pt_, &rho_, &act_x_, &act_y_, &act_t_}) v->reserve(n);
+  act_on_.reserve(n);
   on_.reserve(n);
   active_.reserve(n);
   cell_of_.reserve(n);
@@ -150,15 +166,16 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   row_prefix_.assign(static_cast<std::size_t>(grid_h_) * static_cast<std::size_t>(grid_w_ + 1), 0);
   cell_count_.assign(2 * cells, 0);
   cell_stamp_.assign(cells, 0);
-  cell_comp_.assign(cells, -1);
-  cells_.reserve(cells);
-  queue_.reserve(cells);
+  cell_comp_.assign(cells, 0);
+  cells_.assign(cells + 1, 0);
+  queue_.assign(cells + 1, 0);
   // Carried-over votes plus new ones stay within max_triples + 1 per round (see FindPlane).
   votes_.reserve(static_cast<std::size_t>(params_.max_triples) +
                  static_cast<std::size_t>(params_.max_rounds) + 1);
   acc_.assign(
       static_cast<std::size_t>(params_.theta_bins) * static_cast<std::size_t>(params_.phi_bins), 0);
-  rho_hist_.assign(kMaxRhoBins, 0);
+  rho_hist_.assign(2 * kMaxRhoBins, 0);
+  rho_sum_.assign(2 * kMaxRhoBins, 0.0);
   for (int k = 1; k < params_.phi_bins; ++k) {
     phi_cos_.push_back(std::cos(0.5 * kPi * k / params_.phi_bins));
   }
@@ -182,7 +199,7 @@ uint32_t HoughDetector::NextStamp() {
 
 void HoughDetector::Prepare(EventSpan slice) {
   n_ = slice.size();
-  for (auto* v : {&px_, &py_, &pt_, &rho_}) v->resize(n_);
+  for (auto* v : {&px_, &py_, &pt_}) v->resize(n_);
   on_.resize(n_);
   active_.resize(n_);
   cell_of_.resize(n_);
@@ -237,26 +254,32 @@ void HoughDetector::BuildActiveList() {
   // Every index is written and the end advanced by its flag: after the first rounds, which
   // events are still active follows no pattern a branch predictor could learn.
   if (active_buf_.size() < n_) active_buf_.resize(n_);  // a slice larger than any before
+  // The active events' coordinates and polarity go beside their indices, so the passes over
+  // them read contiguous memory.
+  for (auto* v : {&act_x_, &act_y_, &act_t_}) {
+    if (v->size() < n_) v->resize(n_);
+  }
+  if (act_on_.size() < n_) act_on_.resize(n_);
+  if (rho_.size() < n_) rho_.resize(n_);
   uint32_t* const out = active_buf_.data();
+  float* const ax = act_x_.data();
+  float* const ay = act_y_.data();
+  float* const at = act_t_.data();
+  uint8_t* const aon = act_on_.data();
   std::size_t k = 0;
   for (std::size_t i = 0; i < n_; ++i) {
     out[k] = static_cast<uint32_t>(i);
+    ax[k] = px_[i];
+    ay[k] = py_[i];
+    at[k] = pt_[i];
+    aon[k] = on_[i];
     k += active_[i] != 0 ? std::size_t{1} : std::size_t{0};
   }
   active_list_ = std::span<const uint32_t>(out, k);
 }
 
 std::size_t HoughDetector::OccupiedCells(std::span<const uint32_t> events) {
-  const uint32_t stamp = NextStamp();
-  std::size_t cells = 0;
-  for (const uint32_t i : events) {
-    const uint32_t c = cell_of_[i];
-    if (cell_stamp_[c] != stamp) {
-      cell_stamp_[c] = stamp;
-      ++cells;
-    }
-  }
-  return cells;
+  return CellsOf(events, NextStamp());
 }
 
 void HoughDetector::Deactivate(std::span<const uint32_t> events) {
@@ -279,16 +302,18 @@ bool HoughDetector::CastVote(uint32_t i1) {
     return dx * dx + dy * dy + dt * dt;
   };
   if (params_.local_sampling) {
-    // The window of grid cells around the first event; the row prefix sums of the cell counts
-    // locate the r-th event of the window.
+    // The grid cells that the square of side 2 * sample_radius_px around the first event
+    // touches (3 or 4 cells a side at the defaults, not the 5 of the cells' own neighbourhood:
+    // half the draws fall outside the sampling ball otherwise); the row prefix sums of the cell
+    // counts locate the r-th event of the window.
     constexpr int kSide = 2 * kMaxSampleCells + 1;
     std::array<uint32_t, kSide + 1> row_cum;
-    const int cx = static_cast<int>(px_[i1]) / params_.cell_px;
-    const int cy = static_cast<int>(py_[i1]) / params_.cell_px;
-    const int x0 = std::max(0, cx - sample_cells_);
-    const int x1 = std::min(grid_w_ - 1, cx + sample_cells_);
-    const int y0 = std::max(0, cy - sample_cells_);
-    const int y1 = std::min(grid_h_ - 1, cy + sample_cells_);
+    const auto ex = static_cast<std::size_t>(px_[i1]);
+    const auto ey = static_cast<std::size_t>(py_[i1]);
+    const int x0 = window_x_[2 * ex];
+    const int x1 = window_x_[2 * ex + 1];
+    const int y0 = window_y_[2 * ey];
+    const int y1 = window_y_[2 * ey + 1];
     const auto stride = static_cast<std::size_t>(grid_w_ + 1);
     row_cum[0] = 0;
     for (int y = y0; y <= y1; ++y) {
@@ -477,12 +502,20 @@ bool HoughDetector::FindPlane(Plane& plane) {
   if (close >= 3 && m2.squaredNorm() > 0.0) m = m2.normalized();
   if (m.z() < 0.0) m = -m;
 
-  // rho histogram of the active events along the normal; the best 3-bin window.
+  // rho histogram of the active events along the normal (one per polarity with
+  // polarity_planes), with each bin's sum of rho; the best 3-bin window. rho_ is indexed as
+  // active_list_.
+  const std::size_t na_all = active_list_.size();
+  const float* const ax = act_x_.data();
+  const float* const ay = act_y_.data();
+  const float* const at = act_t_.data();
+  const uint8_t* const aon = act_on_.data();
+  float* const rho_of = rho_.data();
   float lo = std::numeric_limits<float>::max();
   float hi = std::numeric_limits<float>::lowest();
-  for (const uint32_t i : active_list_) {
-    const auto r = static_cast<float>(m.x() * px_[i] + m.y() * py_[i] + m.z() * pt_[i]);
-    rho_[i] = r;
+  for (std::size_t k = 0; k < na_all; ++k) {
+    const auto r = static_cast<float>(m.x() * ax[k] + m.y() * ay[k] + m.z() * at[k]);
+    rho_of[k] = r;
     lo = std::min(lo, r);
     hi = std::max(hi, r);
   }
@@ -490,88 +523,110 @@ bool HoughDetector::FindPlane(Plane& plane) {
       std::max(params_.rho_bin_px, (static_cast<double>(hi) - lo) / (kMaxRhoBins - 1) * 1.0001);
   const auto bins = std::min<uint32_t>(
       kMaxRhoBins, static_cast<uint32_t>((static_cast<double>(hi) - lo) / width) + 1);
-  std::fill(rho_hist_.begin(), rho_hist_.begin() + bins, 0u);
-  for (const uint32_t i : active_list_) {
-    const auto b = std::min(bins - 1, static_cast<uint32_t>((rho_[i] - lo) / width));
-    ++rho_hist_[b];
+  const bool by_polarity = params_.polarity_planes;
+  const uint32_t keys = by_polarity ? 2 : 1;
+  std::fill(rho_hist_.begin(), rho_hist_.begin() + keys * bins, 0u);
+  std::fill(rho_sum_.begin(), rho_sum_.begin() + keys * bins, 0.0);
+  const double inv_width = 1.0 / width;
+  for (std::size_t k = 0; k < na_all; ++k) {
+    const double r = rho_of[k];
+    const auto b = std::min(bins - 1, static_cast<uint32_t>((r - lo) * inv_width));
+    const uint32_t key = (by_polarity ? aon[k] * bins : 0u) + b;
+    ++rho_hist_[key];
+    rho_sum_[key] += r;
   }
   uint32_t best_bin = 0;
+  uint32_t best_key = 0;
   uint32_t best_count = 0;
-  for (uint32_t b = 0; b < bins; ++b) {
-    const uint32_t s =
-        rho_hist_[b] + (b > 0 ? rho_hist_[b - 1] : 0) + (b + 1 < bins ? rho_hist_[b + 1] : 0);
-    if (s > best_count) {
-      best_count = s;
-      best_bin = b;
+  for (uint32_t key = 0; key < keys; ++key) {
+    const uint32_t* hist = &rho_hist_[key * bins];
+    for (uint32_t b = 0; b < bins; ++b) {
+      const uint32_t s = hist[b] + (b > 0 ? hist[b - 1] : 0) + (b + 1 < bins ? hist[b + 1] : 0);
+      if (s > best_count) {
+        best_count = s;
+        best_bin = b;
+        best_key = key;
+      }
     }
   }
-  const double w_lo = lo + (static_cast<double>(best_bin) - 1.0) * width;
-  const double w_hi = lo + (static_cast<double>(best_bin) + 2.0) * width;
+  if (best_count == 0) return false;
+  // The plane's rho: the mean of the window's events.
   double sum = 0.0;
-  uint32_t count = 0;
-  // Branch-free (selects, and writes advanced by the test): which events fall in the window
-  // follows no pattern a predictor could learn.
-  for (const uint32_t i : active_list_) {
-    const double r = rho_[i];
-    const bool in = r >= w_lo && r < w_hi;
-    sum += in ? r : 0.0;
-    count += in ? 1u : 0u;
+  for (uint32_t b = best_bin > 0 ? best_bin - 1 : 0; b <= std::min(best_bin + 1, bins - 1); ++b) {
+    sum += rho_sum_[best_key * bins + b];
   }
-  if (count == 0) return false;
-  const double rho = sum / count;
-  cand_.resize(active_list_.size());
+  const double rho = sum / best_count;
+  // The polarity the plane's inliers must have; 2 (no event's) matches any with `!=`. Branch
+  // free (writes advanced by the test): which events are inliers follows no pattern a predictor
+  // could learn.
+  const uint8_t other = by_polarity ? static_cast<uint8_t>(1u - best_key) : uint8_t{2};
+  const auto tol = static_cast<float>(params_.inlier_tol_px);
+  const auto rho_f = static_cast<float>(rho);
+  cand_.resize(na_all);
+  uint32_t* const cand = cand_.data();
   std::size_t inliers = 0;
-  for (const uint32_t i : active_list_) {
-    cand_[inliers] = i;
-    inliers += std::abs(rho_[i] - rho) <= params_.inlier_tol_px ? std::size_t{1} : std::size_t{0};
+  for (std::size_t k = 0; k < na_all; ++k) {
+    cand[inliers] = active_list_[k];
+    inliers +=
+        (std::abs(rho_of[k] - rho_f) <= tol) & (aon[k] != other) ? std::size_t{1} : std::size_t{0};
   }
   cand_.resize(inliers);
   plane.normal = m;
   plane.rho = rho;
   plane.votes = best_sum;
   plane.bin = best;
+  plane.keys =
+      by_polarity ? std::array<uint32_t, 2>{best_key, best_key + 1} : std::array<uint32_t, 2>{0, 2};
   CoherentInliers();
   RefinePlane(plane);
   return true;
 }
 
 void HoughDetector::CoherentInliers() {
+  // Without branches: which cell an inlier falls in, and whether a neighbour joins, follow no
+  // pattern a predictor could learn. Labels (cell_comp_, 0 between calls and on the border):
+  // kSparse for cells with fewer than coherent_min_cell_inliers inliers (they neither join nor
+  // link components: a plane through noise, sparse everywhere, must not percolate across the
+  // sensor), kOpen for cells not yet reached, then the component 1, 2, ...
+  constexpr int32_t kSparse = -2;
+  constexpr int32_t kOpen = -1;
   const uint32_t stamp = NextStamp();
-  cells_.clear();
+  uint32_t* const cells = cells_.data();
+  std::size_t n_cells = 0;
   for (const uint32_t i : cand_) {
     const uint32_t c = cell_of_[i];
-    if (cell_stamp_[c] != stamp) {
-      cell_stamp_[c] = stamp;
-      cell_count_[c] = 0;
-      cell_comp_[c] = -1;
-      cells_.push_back(c);
-    }
-    ++cell_count_[c];
+    const bool fresh = cell_stamp_[c] != stamp;
+    cell_count_[c] = fresh ? 1u : cell_count_[c] + 1u;
+    cell_stamp_[c] = stamp;
+    cells[n_cells] = c;
+    n_cells += fresh ? std::size_t{1} : std::size_t{0};
   }
-  // Cells with fewer inliers than coherent_min_cell_inliers neither join nor link components: a
-  // plane through noise, sparse everywhere, must not percolate across the sensor.
-  for (const uint32_t c : cells_) {
-    if (cell_count_[c] < params_.coherent_min_cell_inliers) cell_comp_[c] = -2;
+  for (std::size_t k = 0; k < n_cells; ++k) {
+    const uint32_t c = cells[k];
+    cell_comp_[c] = cell_count_[c] >= params_.coherent_min_cell_inliers ? kOpen : kSparse;
   }
+  uint32_t* const queue = queue_.data();
   int32_t comps = 0;
-  int32_t best_comp = -1;
+  int32_t best_comp = 0;
   uint32_t best_count = 0;
-  for (const uint32_t seed : cells_) {
-    if (cell_comp_[seed] != -1) continue;
-    const int32_t id = comps++;
-    uint32_t count = 0;
-    queue_.clear();
-    queue_.push_back(seed);
+  for (std::size_t k = 0; k < n_cells; ++k) {
+    const uint32_t seed = cells[k];
+    if (cell_comp_[seed] != kOpen) continue;
+    const int32_t id = ++comps;
     cell_comp_[seed] = id;
-    for (std::size_t q = 0; q < queue_.size(); ++q) {
-      const uint32_t c = queue_[q];
+    queue[0] = seed;
+    std::size_t end = 1;
+    uint32_t count = 0;
+    for (std::size_t q = 0; q < end; ++q) {
+      const uint32_t c = queue[q];
       count += cell_count_[c];
-      ForEachCellAround(c, [&](uint32_t nb) {
-        if (cell_stamp_[nb] == stamp && cell_comp_[nb] == -1) {
-          cell_comp_[nb] = id;
-          queue_.push_back(nb);
-        }
-      });
+      for (const uint32_t d : around_) {
+        const uint32_t nb = c + d;
+        const bool join = cell_comp_[nb] == kOpen;
+        cell_comp_[nb] = join ? id : cell_comp_[nb];
+        queue[end] = nb;
+        end += join ? std::size_t{1} : std::size_t{0};
+      }
     }
     if (count > best_count) {
       best_count = count;
@@ -580,9 +635,24 @@ void HoughDetector::CoherentInliers() {
   }
   std::size_t kept = 0;
   for (const uint32_t i : cand_) {
-    if (cell_comp_[cell_of_[i]] == best_comp) cand_[kept++] = i;
+    cand_[kept] = i;
+    kept += cell_comp_[cell_of_[i]] == best_comp ? std::size_t{1} : std::size_t{0};
   }
   cand_.resize(kept);
+  for (std::size_t k = 0; k < n_cells; ++k) cell_comp_[cells[k]] = 0;
+}
+
+std::size_t HoughDetector::CellsOf(std::span<const uint32_t> events, uint32_t stamp) {
+  uint32_t* const cells = cells_.data();
+  std::size_t n = 0;
+  for (const uint32_t i : events) {
+    const uint32_t c = cell_of_[i];
+    const bool fresh = cell_stamp_[c] != stamp;
+    cell_stamp_[c] = stamp;
+    cells[n] = c;
+    n += fresh ? std::size_t{1} : std::size_t{0};
+  }
+  return n;
 }
 
 void HoughDetector::RefinePlane(Plane& plane) {
@@ -604,63 +674,78 @@ void HoughDetector::RefinePlane(Plane& plane) {
     if (n.z() < 0.0) n = -n;
     plane.normal = n;
     plane.rho = n.dot(mean);
-    // New inliers in the cells of the current ones, grown by one cell.
+    // New inliers in the cells of the current ones, grown by one cell (the border's cells hold
+    // no events), of the plane's polarity with polarity_planes.
     const uint32_t stamp = NextStamp();
-    cells_.clear();
-    for (const uint32_t i : cand_) {
-      const uint32_t c = cell_of_[i];
-      if (cell_stamp_[c] != stamp) {
-        cell_stamp_[c] = stamp;
-        cells_.push_back(c);
+    uint32_t* const cells = cells_.data();
+    const std::size_t core = CellsOf(cand_, stamp);
+    std::size_t n_cells = core;
+    for (std::size_t k = 0; k < core; ++k) {
+      for (const uint32_t d : around_) {
+        const uint32_t nb = cells[k] + d;
+        const bool fresh = cell_stamp_[nb] != stamp;
+        cell_stamp_[nb] = stamp;
+        cells[n_cells] = nb;
+        n_cells += fresh ? std::size_t{1} : std::size_t{0};
       }
     }
-    const std::size_t core = cells_.size();
-    for (std::size_t k = 0; k < core; ++k) {
-      const uint32_t c = cells_[k];
-      ForEachCellAround(c, [&](uint32_t nb) {
-        if (cell_stamp_[nb] != stamp) {
-          cell_stamp_[nb] = stamp;
-          cells_.push_back(nb);
-        }
-      });
-    }
-    cand_next_.clear();
-    for (const uint32_t c : cells_) {
-      ForEachActiveEventIn(c, [&](uint32_t i) {
+    cand_next_.resize(n_);
+    uint32_t* const out = cand_next_.data();
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < n_cells; ++k) {
+      const uint32_t c = cells[k];
+      for (uint32_t e = cell_start_[2 * c + plane.keys[0]]; e < cell_start_[2 * c + plane.keys[1]];
+           ++e) {
+        const uint32_t i = order_[e];
         const double d = n.x() * px_[i] + n.y() * py_[i] + n.z() * pt_[i] - plane.rho;
-        if (std::abs(d) <= params_.inlier_tol_px) cand_next_.push_back(i);
-      });
+        out[kept] = i;
+        kept += active_[i] != 0 && std::abs(d) <= params_.inlier_tol_px ? std::size_t{1}
+                                                                        : std::size_t{0};
+      }
     }
+    cand_next_.resize(kept);
     cand_.swap(cand_next_);
   }
 }
 
 void HoughDetector::Grow(int32_t label) {
+  // The cells of the plane's inliers, then, breadth first, every cell reached from them through
+  // cells of at least grow_min_cell_events active events (the border's cells have none).
   const uint32_t stamp = NextStamp();
-  queue_.clear();
+  uint32_t* const queue = queue_.data();
+  std::size_t end = 0;
   for (const uint32_t i : cand_) {
     const uint32_t c = cell_of_[i];
-    if (cell_stamp_[c] != stamp) {
-      cell_stamp_[c] = stamp;
-      queue_.push_back(c);
+    const bool fresh = cell_stamp_[c] != stamp;
+    cell_stamp_[c] = stamp;
+    queue[end] = c;
+    end += fresh ? std::size_t{1} : std::size_t{0};
+  }
+  const uint32_t min_events = params_.grow_min_cell_events;
+  for (std::size_t q = 0; q < end; ++q) {
+    const uint32_t c = queue[q];
+    for (const uint32_t d : around_) {
+      const uint32_t nb = c + d;
+      const bool join = cell_stamp_[nb] != stamp && cell_active_[nb] >= min_events;
+      cell_stamp_[nb] = join ? stamp : cell_stamp_[nb];
+      queue[end] = nb;
+      end += join ? std::size_t{1} : std::size_t{0};
     }
   }
-  for (std::size_t q = 0; q < queue_.size(); ++q) {
-    const uint32_t c = queue_[q];
-    ForEachCellAround(c, [&](uint32_t nb) {
-      if (cell_stamp_[nb] != stamp && cell_active_[nb] >= params_.grow_min_cell_events) {
-        cell_stamp_[nb] = stamp;
-        queue_.push_back(nb);
-      }
-    });
+  members_.resize(n_);
+  uint32_t* const out = members_.data();
+  std::size_t kept = 0;
+  for (std::size_t q = 0; q < end; ++q) {
+    const uint32_t c = queue[q];
+    for (uint32_t e = cell_start_[2 * c]; e < cell_start_[2 * c + 2]; ++e) {
+      const uint32_t i = order_[e];
+      const bool active = active_[i] != 0;
+      obj_of_[i] = active ? label : obj_of_[i];
+      out[kept] = i;
+      kept += active ? std::size_t{1} : std::size_t{0};
+    }
   }
-  members_.clear();
-  for (const uint32_t c : queue_) {
-    ForEachActiveEventIn(c, [&](uint32_t i) {
-      obj_of_[i] = label;
-      members_.push_back(i);
-    });
-  }
+  members_.resize(kept);
 }
 
 void HoughDetector::SlopeOverTime(double& vx, double& vy) const {
@@ -1057,7 +1142,7 @@ void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
   counters_.stage.events_in += slice.size();
   Prepare(slice);
   votes_.clear();
-  rng_ = Rng(params_.seed ^ Mix64(static_cast<uint64_t>(t_ref_)), "hough/slice");
+  rng_ = SplitMix64(params_.seed ^ Mix64(static_cast<uint64_t>(t_ref_)), "hough/slice");
   int rounds = 0;
   int dropped_in_a_row = 0;
   Plane plane;

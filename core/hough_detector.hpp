@@ -13,7 +13,8 @@
 ///     replace the share that went with the removed object.
 ///  2. The best 3x3 (theta, phi) neighbourhood must hold min_votes votes. Its votes' mean normal
 ///     projects every active event to rho; the best 3-bin window of the rho histogram gives the
-///     plane. (Voting rho per triple instead smears it by the normal's error times the distance
+///     plane (of the ON and of the OFF events' histograms with polarity_planes: the plane's
+///     inliers are then of that polarity in steps 2 and 3). (Voting rho per triple instead smears it by the normal's error times the distance
 ///     to the origin: a few degrees become tens of pixels.)
 ///  3. Inliers (|n . p - rho| <= inlier_tol_px) are kept spatially coherent: the grid cells with
 ///     at least coherent_min_cell_inliers of them are split into 8-connected components and the
@@ -138,6 +139,11 @@ class HoughDetector {
     uint32_t min_votes = 8;
     /// Distance to the plane (px, in (x, y, s*t)) of an inlier.
     double inlier_tol_px = 1.5;
+    /// A plane's inliers share one polarity (the better peak of the ON and the OFF events' rho
+    /// histograms): an edge fires with the sign of its brightness step, and the leading and
+    /// trailing edges of a moving shape, parallel planes a few px apart along the normal, would
+    /// otherwise fall into one inlier slab and tilt its fit. Growth takes both polarities.
+    bool polarity_planes = true;
     int refine_iterations = 2;
     /// Inliers a grid cell needs to be part of the plane's coherent component.
     uint32_t coherent_min_cell_inliers = 2;
@@ -212,6 +218,9 @@ class HoughDetector {
     double rho = 0.0;
     uint32_t votes = 0;
     uint32_t bin = 0;  // the accumulator cell at the centre of the winning neighbourhood
+    // Its inliers' events in a grid cell c: order_[cell_start_[2c + keys[0]] .. [2c + keys[1]]),
+    // one polarity's with polarity_planes, else both.
+    std::array<uint32_t, 2> keys = {0, 2};
   };
 
   void Prepare(EventSpan slice);
@@ -233,33 +242,24 @@ class HoughDetector {
   void Deactivate(std::span<const uint32_t> events);
   std::size_t OccupiedCells(std::span<const uint32_t> events);
   uint32_t NextStamp();
-  /// Calls f with each grid cell of the 3x3 block around cell c (c included), inside the grid.
-  template <class F>
-  void ForEachCellAround(uint32_t c, F&& f) const {
-    const int cx = static_cast<int>(c % static_cast<uint32_t>(grid_w_));
-    const int cy = static_cast<int>(c / static_cast<uint32_t>(grid_w_));
-    for (int y = std::max(0, cy - 1); y <= std::min(grid_h_ - 1, cy + 1); ++y) {
-      for (int x = std::max(0, cx - 1); x <= std::min(grid_w_ - 1, cx + 1); ++x) f(CellOf(x, y));
-    }
-  }
-  /// Calls f with the index of each still active event of grid cell c.
-  template <class F>
-  void ForEachActiveEventIn(uint32_t c, F&& f) const {
-    for (uint32_t k = cell_start_[2 * c]; k < cell_start_[2 * c + 2]; ++k) {
-      const uint32_t i = order_[k];
-      if (active_[i] != 0) f(i);
-    }
-  }
+  /// The index of the sensor's grid cell (cx, cy) in the grid with its border.
   [[nodiscard]] uint32_t CellOf(int cx, int cy) const {
-    return static_cast<uint32_t>(cy * grid_w_ + cx);
+    return static_cast<uint32_t>((cy + 1) * pad_w_ + cx + 1);
   }
+  /// Stamps the cells of events with stamp and lists each once in cells_ (first occurrence
+  /// order); returns how many.
+  std::size_t CellsOf(std::span<const uint32_t> events, uint32_t stamp);
 
   Params params_;
   HoughCounters counters_;
-  Rng rng_{0};
-  int grid_w_ = 0;
+  SplitMix64 rng_{0};
+  int grid_w_ = 0;  // the sensor's grid cells
   int grid_h_ = 0;
-  int sample_cells_ = 0;
+  int pad_w_ = 0;                     // a row of the grid with its border
+  std::array<uint32_t, 8> around_{};  // offsets of a cell's eight neighbours
+  // The grid cells the square of side 2 * sample_radius_px around a pixel touches: per pixel
+  // column the first and last grid column, per pixel row the first and last grid row.
+  std::vector<uint16_t> window_x_, window_y_;
   std::size_t n_ = 0;
   int64_t t_ref_ = 0;
 
@@ -269,7 +269,7 @@ class HoughDetector {
   std::vector<uint8_t> active_;
   std::vector<uint32_t> cell_of_;
   std::vector<int32_t> obj_of_;
-  std::vector<float> rho_;
+  std::vector<float> rho_;  // per active event (FindPlane), in active_list_'s order
   // Grid index.
   std::vector<uint32_t> cell_start_;  // offsets into order_ by key 2 * cell + polarity
   std::vector<uint32_t> order_;       // events sorted by cell
@@ -277,15 +277,18 @@ class HoughDetector {
   std::vector<uint32_t> row_prefix_;  // per grid row, prefix sums of the cells' event counts
   std::vector<uint32_t> cell_count_;  // inliers per cell (scratch)
   std::vector<uint32_t> cell_stamp_;
-  std::vector<int32_t> cell_comp_;
+  std::vector<int32_t> cell_comp_;  // component labels (CoherentInliers; 0 between calls)
   uint32_t stamp_ = 0;
   // Scratch lists.
-  std::vector<uint32_t> active_buf_;       // storage of active_list_
-  std::span<const uint32_t> active_list_;  // the active events: set by BuildActiveList at
-                                           // each round's start, before any use
+  std::vector<uint32_t> active_buf_;          // storage of active_list_
+  std::span<const uint32_t> active_list_;     // the active events: set by BuildActiveList at
+                                              // each round's start, before any use
+  std::vector<float> act_x_, act_y_, act_t_;  // their coordinates and polarity, in that order
+  std::vector<uint8_t> act_on_;
   std::vector<Vote> votes_;
   std::vector<uint32_t> acc_;
   std::vector<uint32_t> rho_hist_;
+  std::vector<double> rho_sum_;  // per rho bin, the sum of its events' rho
   std::vector<double> phi_cos_;  // cos of the phi bin edges, decreasing
   std::vector<uint32_t> cand_;
   std::vector<uint32_t> cand_next_;

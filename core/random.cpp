@@ -5,19 +5,7 @@
 namespace noctua {
 
 uint64_t Rng::Below(uint64_t n) {
-  // Lemire, "Fast random integer generation in an interval" (2019).
-  uint64_t x = engine_();
-  __uint128_t m = static_cast<__uint128_t>(x) * n;
-  auto low = static_cast<uint64_t>(m);
-  if (low < n) {
-    const uint64_t threshold = (0 - n) % n;
-    while (low < threshold) {
-      x = engine_();
-      m = static_cast<__uint128_t>(x) * n;
-      low = static_cast<uint64_t>(m);
-    }
-  }
-  return static_cast<uint64_t>(m >> 64);
+  return UniformBelow([this] { return engine_(); }, n);
 }
 
 double Rng::Normal() {

@@ -29,6 +29,49 @@ namespace noctua {
   return Mix64(seed ^ Mix64(h));
 }
 
+/// Uniform integer in [0, n), n > 0, from a source of uniform 64-bit words, without modulo bias
+/// (Lemire, "Fast random integer generation in an interval", 2019).
+template <class NextU64>
+[[nodiscard]] uint64_t UniformBelow(NextU64&& next, uint64_t n) {
+  uint64_t x = next();
+  __uint128_t m = static_cast<__uint128_t>(x) * n;
+  auto low = static_cast<uint64_t>(m);
+  if (low < n) {
+    const uint64_t threshold = (0 - n) % n;
+    while (low < threshold) {
+      x = next();
+      m = static_cast<__uint128_t>(x) * n;
+      low = static_cast<uint64_t>(m);
+    }
+  }
+  return static_cast<uint64_t>(m >> 64);
+}
+
+/// The SplitMix64 sequence (Steele, Lea and Flood, "Fast splittable pseudorandom number
+/// generators", 2014): a state of one word that steps by the golden-ratio constant, each output
+/// its Mix64. Seeding costs nothing and a draw a few instructions, for code that starts a fresh
+/// stream per unit of work in a hot loop (the Hough detector's slices); Rng's engine for the rest.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(uint64_t seed) : state_(seed) {}
+  SplitMix64(uint64_t seed, std::string_view stream) : state_(DeriveSeed(seed, stream)) {}
+
+  uint64_t NextU64() {
+    const uint64_t x = state_;
+    state_ += 0x9E3779B97F4A7C15ull;
+    return Mix64(x);
+  }
+  /// Uniform in [0, 1) with 53 random bits.
+  double Uniform() { return static_cast<double>(NextU64() >> 11) * 0x1.0p-53; }
+  /// Uniform integer in [0, n), n > 0, without modulo bias.
+  uint64_t Below(uint64_t n) {
+    return UniformBelow([this] { return NextU64(); }, n);
+  }
+
+ private:
+  uint64_t state_;
+};
+
 /// A std::mt19937_64 (whose output the standard fixes) with portable distributions.
 class Rng {
  public:

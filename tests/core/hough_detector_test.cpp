@@ -81,16 +81,27 @@ const Object* Nearest(const std::vector<Object>& objects, double x, double y) {
   return best;
 }
 
+// Whatever triples the seed draws: the bar's leading (ON) and trailing (OFF) edges are parallel
+// planes 2.8 px apart along the normal, and a plane fitted to both is tilted (before planes kept
+// to one polarity, 5 of 12 seeds gave a normal 7.6 deg off and 1.8x the speed at 135 deg).
 TEST(HoughDetectorTest, ASingleMovingBarIsOneObjectWithItsVelocity) {
   for (const double alpha : {0.0, 30.0, 135.0, 250.0}) {
-    SCOPED_TRACE("alpha " + std::to_string(alpha));
     const double speed = 500.0;
     const auto ev = Bar(120, 90, alpha, 4, 40, speed, 10000);
     ASSERT_GT(ev.size(), 800u);
-    for (const VelocityMethod method :
-         {VelocityMethod::kNormalFlow, VelocityMethod::kPlaneNormal}) {
+    for (const auto& [method, seed] :
+         std::vector<std::pair<VelocityMethod, uint64_t>>{{VelocityMethod::kNormalFlow, 1},
+                                                          {VelocityMethod::kNormalFlow, 5},
+                                                          {VelocityMethod::kNormalFlow, 8},
+                                                          {VelocityMethod::kPlaneNormal, 1},
+                                                          {VelocityMethod::kPlaneNormal, 3},
+                                                          {VelocityMethod::kPlaneNormal, 10},
+                                                          {VelocityMethod::kPlaneNormal, 12}}) {
+      SCOPED_TRACE("alpha " + std::to_string(alpha) + ", seed " + std::to_string(seed) +
+                   (method == VelocityMethod::kPlaneNormal ? ", plane normal" : ", normal flow"));
       HoughDetector::Params p;
       p.velocity = method;
+      p.seed = seed;
       HoughDetector detector(p);
       std::vector<Object> out;
       detector.Detect(ev, out);

@@ -28,6 +28,30 @@ TEST(RandomTest, EngineIsTheStandardMt19937_64) {
   EXPECT_EQ(v, 9981545732273789042ull);
 }
 
+// The reference SplitMix64 (Vigna's splitmix64.c) seeded with 1234567 starts with these outputs.
+TEST(RandomTest, SplitMix64IsTheReferenceSequence) {
+  SplitMix64 rng(1234567u);
+  EXPECT_EQ(rng.NextU64(), 6457827717110365317ull);
+  EXPECT_EQ(rng.NextU64(), 3203168211198807973ull);
+  EXPECT_EQ(rng.NextU64(), 9817491932198370423ull);
+}
+
+TEST(RandomTest, SplitMix64BelowIsUniformAndInRange) {
+  SplitMix64 rng(7, "below");
+  std::vector<int> counts(7, 0);
+  const int n = 70000;
+  for (int i = 0; i < n; ++i) {
+    const uint64_t k = rng.Below(7);
+    ASSERT_LT(k, 7u);
+    ++counts[k];
+  }
+  // Each count is binomial(70000, 1/7): mean 10000, sd 92.6; 5 sd either side.
+  for (const int c : counts) EXPECT_NEAR(c, 10000, 463);
+  SplitMix64 again(7, "below");
+  SplitMix64 other(7, "other");
+  EXPECT_NE(again.NextU64(), other.NextU64());
+}
+
 TEST(RandomTest, UniformMoments) {
   Rng rng(1, "u");
   double sum = 0;

@@ -189,7 +189,7 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
   // A valid file changes the effective parameters written to summary.json.
   std::ofstream(yaml, std::ios::trunc)
       << "filter: {k: 3, dt_us: 4000}\ncorners: {score: corrected}\n"
-         "detector: {max_dropped_in_a_row: 7}\n";
+         "detector: {max_dropped_in_a_row: 7, polarity_planes: false}\n";
   const fs::path out = Out("process-params-ok");
   run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
                out.string());
@@ -200,6 +200,7 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
   EXPECT_EQ(summary["params"]["filter"]["dt_us"], 4000);
   EXPECT_EQ(summary["params"]["corners"]["score"], "corrected");
   EXPECT_EQ(summary["params"]["detector"]["max_dropped_in_a_row"], 7);
+  EXPECT_EQ(summary["params"]["detector"]["polarity_planes"], false);
 }
 
 TEST(ProcessCliTest, VideoIsWritten) {

@@ -52,6 +52,7 @@ void VisitFields(HoughDetector::Params& p, V& v) {
   v("rho_bin_px", p.rho_bin_px);
   v("min_votes", p.min_votes);
   v("inlier_tol_px", p.inlier_tol_px);
+  v("polarity_planes", p.polarity_planes);
   v("refine_iterations", p.refine_iterations);
   v("min_plane_inliers", p.min_plane_inliers);
   v("min_object_events", p.min_object_events);
