@@ -163,7 +163,6 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   members_.reserve(n);
   cell_start_.assign(2 * cells + 1, 0);
   cell_active_.assign(cells, 0);
-  row_prefix_.assign(static_cast<std::size_t>(grid_h_) * static_cast<std::size_t>(grid_w_ + 1), 0);
   cell_count_.assign(2 * cells, 0);
   cell_stamp_.assign(cells, 0);
   cell_comp_.assign(cells, 0);
@@ -236,12 +235,6 @@ void HoughDetector::Prepare(EventSpan slice) {
     cell_start_[k + 1] += cell_start_[k];
     cell_count_[k] = cell_start_[k];
   }
-  const auto stride = static_cast<std::size_t>(grid_w_ + 1);
-  for (int y = 0; y < grid_h_; ++y) {
-    uint32_t* row = &row_prefix_[static_cast<std::size_t>(y) * stride];
-    row[0] = 0;
-    for (int x = 0; x < grid_w_; ++x) row[x + 1] = row[x] + cell_active_[CellOf(x, y)];
-  }
   order_.resize(valid);
   for (std::size_t i = 0; i < n_; ++i) {
     if (cell_of_[i] != kNoCell) {
@@ -304,35 +297,31 @@ bool HoughDetector::CastVote(uint32_t i1) {
   if (params_.local_sampling) {
     // The grid cells that the square of side 2 * sample_radius_px around the first event
     // touches (3 or 4 cells a side at the defaults, not the 5 of the cells' own neighbourhood:
-    // half the draws fall outside the sampling ball otherwise); the row prefix sums of the cell
-    // counts locate the r-th event of the window.
+    // half the draws fall outside the sampling ball otherwise). The events of a row's cells are
+    // contiguous in order_, so the r-th event of the window is found from the rows' counts alone
+    // (the draws reject the inactive ones).
     constexpr int kSide = 2 * kMaxSampleCells + 1;
     std::array<uint32_t, kSide + 1> row_cum;
+    std::array<uint32_t, kSide> row_first;
     const auto ex = static_cast<std::size_t>(px_[i1]);
     const auto ey = static_cast<std::size_t>(py_[i1]);
     const int x0 = window_x_[2 * ex];
     const int x1 = window_x_[2 * ex + 1];
     const int y0 = window_y_[2 * ey];
     const int y1 = window_y_[2 * ey + 1];
-    const auto stride = static_cast<std::size_t>(grid_w_ + 1);
+    const auto rows = static_cast<std::size_t>(y1 - y0 + 1);
     row_cum[0] = 0;
-    for (int y = y0; y <= y1; ++y) {
-      const uint32_t* row = &row_prefix_[static_cast<std::size_t>(y) * stride];
-      row_cum[static_cast<std::size_t>(y - y0 + 1)] =
-          row_cum[static_cast<std::size_t>(y - y0)] + row[x1 + 1] - row[x0];
+    for (std::size_t k = 0; k < rows; ++k) {
+      const int y = y0 + static_cast<int>(k);
+      row_first[k] = cell_start_[2 * CellOf(x0, y)];
+      row_cum[k + 1] = row_cum[k] + cell_start_[2 * CellOf(x1, y) + 2] - row_first[k];
     }
-    const uint32_t total = row_cum[static_cast<std::size_t>(y1 - y0 + 1)];
+    const uint32_t total = row_cum[rows];
     if (total < 3) return false;
     auto locate = [&](uint32_t r) {
       std::size_t k = 0;
       while (row_cum[k + 1] <= r) ++k;
-      const int y = y0 + static_cast<int>(k);
-      const uint32_t* row = &row_prefix_[static_cast<std::size_t>(y) * stride];
-      const uint32_t target = row[x0] + (r - row_cum[k]);  // index within the row's counts
-      int x = x0;
-      while (row[x + 1] <= target) ++x;
-      const uint32_t c = CellOf(x, y);
-      return order_[cell_start_[2 * c] + (target - row[x])];
+      return order_[row_first[k] + (r - row_cum[k])];
     };
     auto pick = [&](uint32_t exclude, uint32_t& out) {
       for (int attempt = 0; attempt < kNeighbourTries; ++attempt) {

@@ -14,8 +14,9 @@
 ///  2. The best 3x3 (theta, phi) neighbourhood must hold min_votes votes. Its votes' mean normal
 ///     projects every active event to rho; the best 3-bin window of the rho histogram gives the
 ///     plane (of the ON and of the OFF events' histograms with polarity_planes: the plane's
-///     inliers are then of that polarity in steps 2 and 3). (Voting rho per triple instead smears it by the normal's error times the distance
-///     to the origin: a few degrees become tens of pixels.)
+///     inliers are then of that polarity in steps 2 and 3). (Voting rho per triple instead smears
+///     it by the normal's error times the distance to the origin: a few degrees become tens of
+///     pixels.)
 ///  3. Inliers (|n . p - rho| <= inlier_tol_px) are kept spatially coherent: the grid cells with
 ///     at least coherent_min_cell_inliers of them are split into 8-connected components and the
 ///     largest is kept (one object, not far-apart blobs on the same plane). The plane is refined
@@ -274,7 +275,6 @@ class HoughDetector {
   std::vector<uint32_t> cell_start_;  // offsets into order_ by key 2 * cell + polarity
   std::vector<uint32_t> order_;       // events sorted by cell
   std::vector<uint32_t> cell_active_;
-  std::vector<uint32_t> row_prefix_;  // per grid row, prefix sums of the cells' event counts
   std::vector<uint32_t> cell_count_;  // inliers per cell (scratch)
   std::vector<uint32_t> cell_stamp_;
   std::vector<int32_t> cell_comp_;  // component labels (CoherentInliers; 0 between calls)
