@@ -19,6 +19,7 @@ void AddBenchCommand(CLI::App& app) {
     std::filesystem::path out = "results/bench";
     double min_time = 0.5;
     int repetitions = 1;
+    bool interleave = true;
   };
   auto opts = std::make_shared<Options>();
   cmd->add_option("--filter", opts->filter, "Regular expression selecting benchmark names")
@@ -30,6 +31,10 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--repetitions", opts->repetitions, "Repetitions of each benchmark")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
+  cmd->add_option("--interleave", opts->interleave,
+                  "Run the repetitions of all selected benchmarks in a random interleaved order, "
+                  "so that a drift of the machine's speed moves a stage and its baseline alike")
+      ->capture_default_str();
   cmd->callback([opts] {
     std::filesystem::create_directories(opts->out);
     const std::filesystem::path json = opts->out / "bench.json";
@@ -39,6 +44,8 @@ void AddBenchCommand(CLI::App& app) {
         "--benchmark_filter=" + opts->filter,
         "--benchmark_min_time=" + std::to_string(opts->min_time),
         "--benchmark_repetitions=" + std::to_string(opts->repetitions),
+        std::string("--benchmark_enable_random_interleaving=") +
+            (opts->interleave ? "true" : "false"),
         "--benchmark_out=" + tmp.string(),
         "--benchmark_out_format=json",
         "--benchmark_counters_tabular=true",
