@@ -163,7 +163,9 @@ class HoughDetector {
     int max_rounds = 16;
     /// The search also ends after this many rounds in a row whose plane or object was dropped
     /// (a scene whose remaining events form no object: a rotating camera's texture, noise).
-    int max_dropped_in_a_row = 4;
+    /// 3 and 4 find the same objects on the detection harness (12 scenes: 99.1 % found, 3.25 deg)
+    /// and the same count on slider_depth and the hand task; 2 loses some on slider_depth.
+    int max_dropped_in_a_row = 3;
     /// Merge objects with compatible velocities facing each other along their motion.
     bool merge_fragments = true;
     double merge_angle_deg = 30.0;
