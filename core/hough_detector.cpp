@@ -178,6 +178,7 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   for (int k = 1; k < params_.phi_bins; ++k) {
     phi_cos_.push_back(std::cos(0.5 * kPi * k / params_.phi_bins));
   }
+  BuildRegions();
   flow_nx_.reserve(params_.flow_samples);
   flow_ny_.reserve(params_.flow_samples);
   flow_vn_.reserve(params_.flow_samples);
@@ -203,6 +204,13 @@ void HoughDetector::Prepare(EventSpan slice) {
   active_.resize(n_);
   cell_of_.resize(n_);
   obj_of_.assign(n_, -1);
+  // The per-round lists (a slice larger than any before grows them once).
+  if (active_buf_.size() < n_) active_buf_.resize(n_);
+  for (auto* v : {&act_x_, &act_y_, &act_t_, &rho_}) {
+    if (v->size() < n_) v->resize(n_);
+  }
+  if (act_on_.size() < n_) act_on_.resize(n_);
+  active_list_ = {};  // the first round lists the active events from all of them
   t_ref_ = n_ > 0 ? slice.front().t : 0;
   const double s_per_us = params_.time_scale_px_per_ms / 1000.0;
   const int cell = params_.cell_px;
@@ -244,29 +252,37 @@ void HoughDetector::Prepare(EventSpan slice) {
 }
 
 void HoughDetector::BuildActiveList() {
-  // Every index is written and the end advanced by its flag: after the first rounds, which
-  // events are still active follows no pattern a branch predictor could learn.
-  if (active_buf_.size() < n_) active_buf_.resize(n_);  // a slice larger than any before
   // The active events' coordinates and polarity go beside their indices, so the passes over
-  // them read contiguous memory.
-  for (auto* v : {&act_x_, &act_y_, &act_t_}) {
-    if (v->size() < n_) v->resize(n_);
-  }
-  if (act_on_.size() < n_) act_on_.resize(n_);
-  if (rho_.size() < n_) rho_.resize(n_);
+  // them read contiguous memory. The slice's first round lists them from all events, later
+  // ones compact the last list in place (events only ever leave it). Every entry is written and
+  // the end advanced by its flag: after the first rounds, which events are still active follows
+  // no pattern a branch predictor could learn.
   uint32_t* const out = active_buf_.data();
   float* const ax = act_x_.data();
   float* const ay = act_y_.data();
   float* const at = act_t_.data();
   uint8_t* const aon = act_on_.data();
   std::size_t k = 0;
-  for (std::size_t i = 0; i < n_; ++i) {
-    out[k] = static_cast<uint32_t>(i);
-    ax[k] = px_[i];
-    ay[k] = py_[i];
-    at[k] = pt_[i];
-    aon[k] = on_[i];
-    k += active_[i] != 0 ? std::size_t{1} : std::size_t{0};
+  if (active_list_.empty() || active_list_.data() != out) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      out[k] = static_cast<uint32_t>(i);
+      ax[k] = px_[i];
+      ay[k] = py_[i];
+      at[k] = pt_[i];
+      aon[k] = on_[i];
+      k += active_[i] != 0 ? std::size_t{1} : std::size_t{0};
+    }
+  } else {
+    const std::size_t last = active_list_.size();
+    for (std::size_t j = 0; j < last; ++j) {
+      const uint32_t i = out[j];
+      out[k] = i;
+      ax[k] = ax[j];
+      ay[k] = ay[j];
+      at[k] = at[j];
+      aon[k] = aon[j];
+      k += active_[i] != 0 ? std::size_t{1} : std::size_t{0};
+    }
   }
   active_list_ = std::span<const uint32_t>(out, k);
 }
@@ -398,27 +414,40 @@ int HoughDetector::Neighbourhood(uint32_t centre, std::array<uint32_t, 9>& cells
   return n;
 }
 
-uint32_t HoughDetector::RegionSum(uint32_t bin) const {
+void HoughDetector::BuildRegions() {
+  // A pole-centred region is the pole and all of row 1.
   const auto tb_count = static_cast<uint32_t>(params_.theta_bins);
-  std::array<uint32_t, 9> cells{};
-  const int n = Neighbourhood(bin, cells);
+  const auto bins = static_cast<uint32_t>(acc_.size());
+  region_start_.assign(bins + 1, 0);
+  region_cells_.clear();
+  for (uint32_t b = 0; b < bins; ++b) {
+    std::array<uint32_t, 9> cells{};
+    const int n = Neighbourhood(b, cells);
+    region_cells_.insert(region_cells_.end(), cells.begin(), cells.begin() + n);
+    if (b / tb_count == 0) {
+      for (uint32_t t = 0; t < tb_count; ++t) region_cells_.push_back(tb_count + t);
+    }
+    region_start_[b + 1] = static_cast<uint32_t>(region_cells_.size());
+  }
+  region_mark_.assign(bins, 0);
+}
+
+uint32_t HoughDetector::RegionSum(uint32_t bin) const {
   uint32_t sum = 0;
-  for (int k = 0; k < n; ++k) sum += acc_[cells[static_cast<std::size_t>(k)]];
-  if (bin / tb_count == 0) {
-    for (uint32_t t = 0; t < tb_count; ++t) sum += acc_[tb_count + t];
+  for (uint32_t k = region_start_[bin]; k < region_start_[bin + 1]; ++k) {
+    sum += acc_[region_cells_[k]];
   }
   return sum;
 }
 
-bool HoughDetector::InRegion(uint32_t bin, uint32_t centre) const {
-  const auto tb_count = static_cast<uint32_t>(params_.theta_bins);
-  if (centre / tb_count == 0) return bin / tb_count <= 1;
-  std::array<uint32_t, 9> cells{};
-  const int n = Neighbourhood(centre, cells);
-  for (int k = 0; k < n; ++k) {
-    if (cells[static_cast<std::size_t>(k)] == bin) return true;
+void HoughDetector::MarkRegion(uint32_t centre) {
+  if (++region_stamp_ == 0) {
+    std::fill(region_mark_.begin(), region_mark_.end(), 0u);
+    region_stamp_ = 1;
   }
-  return false;
+  for (uint32_t k = region_start_[centre]; k < region_start_[centre + 1]; ++k) {
+    region_mark_[region_cells_[k]] = region_stamp_;
+  }
 }
 
 bool HoughDetector::FindPlane(Plane& plane) {
@@ -470,8 +499,9 @@ bool HoughDetector::FindPlane(Plane& plane) {
   const Eigen::Vector3d centre(std::sin(phi_c) * std::cos(theta_c),
                                std::sin(phi_c) * std::sin(theta_c), std::cos(phi_c));
   Eigen::Vector3d m = Eigen::Vector3d::Zero();
+  MarkRegion(best);
   for (const auto& v : votes_) {
-    if (!InRegion(v.bin, best)) continue;
+    if (!InRegion(v.bin)) continue;
     const Eigen::Vector3d n(v.nx, v.ny, v.nt);
     m += n.dot(centre) >= 0.0 ? n : Eigen::Vector3d(-n);
   }
@@ -1144,8 +1174,9 @@ void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
       // Drop the plane's inliers and its votes, so the next round finds another peak.
       Deactivate(cand_);
       std::size_t kept = 0;
+      MarkRegion(plane.bin);
       for (const Vote& v : votes_) {
-        if (!InRegion(v.bin, plane.bin)) votes_[kept++] = v;
+        if (!InRegion(v.bin)) votes_[kept++] = v;
       }
       votes_.resize(kept);
       ++counters_.rejected;

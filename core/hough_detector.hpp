@@ -231,8 +231,14 @@ class HoughDetector {
   bool CastVote(uint32_t i1);
   bool PickNeighbour(uint32_t i1, uint32_t exclude, uint32_t& out);
   int Neighbourhood(uint32_t centre, std::array<uint32_t, 9>& cells) const;
+  /// Fills region_start_ and region_cells_: each accumulator cell's 3x3 neighbourhood
+  /// (Neighbourhood; a pole-centred one is the pole and row 1).
+  void BuildRegions();
   [[nodiscard]] uint32_t RegionSum(uint32_t bin) const;
-  [[nodiscard]] bool InRegion(uint32_t bin, uint32_t centre) const;
+  /// Marks the cells of centre's neighbourhood for InRegion.
+  void MarkRegion(uint32_t centre);
+  /// Whether bin lies in the neighbourhood last marked.
+  [[nodiscard]] bool InRegion(uint32_t bin) const { return region_mark_[bin] == region_stamp_; }
   bool FindPlane(Plane& plane);
   void CoherentInliers();
   void RefinePlane(Plane& plane);
@@ -289,6 +295,10 @@ class HoughDetector {
   std::vector<uint8_t> act_on_;
   std::vector<Vote> votes_;
   std::vector<uint32_t> acc_;
+  std::vector<uint32_t> region_start_;  // per accumulator cell, its neighbourhood's cells in
+  std::vector<uint32_t> region_cells_;  // region_cells_[region_start_[b] .. region_start_[b + 1])
+  std::vector<uint32_t> region_mark_;
+  uint32_t region_stamp_ = 0;
   std::vector<uint32_t> rho_hist_;
   std::vector<double> rho_sum_;  // per rho bin, the sum of its events' rho
   std::vector<double> phi_cos_;  // cos of the phi bin edges, decreasing
