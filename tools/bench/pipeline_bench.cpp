@@ -3,6 +3,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <vector>
+
 #include "core/pipeline.hpp"
 #include "tools/bench/bench_data.hpp"
 
@@ -11,27 +14,33 @@ namespace {
 
 void RunPipeline(benchmark::State& state, const char* rel) {
   const Recording& rec = LoadRecording(rel);
-  double max_latency = 0.0;
-  double sum_latency = 0.0;
-  uint64_t slices = 0;
+  // Every slice's latency over all passes: the largest alone is at the mercy of one preemption
+  // of a shared machine, so the 99th percentile is reported beside it.
+  std::vector<double> latencies;
+  latencies.reserve(1 << 16);
+  const Pipeline::SliceCallback record = [&](const SliceReport& r, EventSpan) {
+    latencies.push_back(r.latency_seconds);
+  };
   for (auto _ : state) {
     Pipeline pipeline(rec.resolution, PipelineParams{});
     for (std::size_t i = 0; i < rec.events.size(); i += 4096) {
       pipeline.Process(
           EventSpan(rec.events).subspan(i, std::min<std::size_t>(4096, rec.events.size() - i)),
-          nullptr);
+          record);
     }
-    pipeline.Finish(nullptr);
-    const PipelineCounters c = pipeline.counters();
-    max_latency = std::max(max_latency, c.max_latency_seconds);
-    sum_latency += c.sum_latency_seconds;
-    slices += c.slices;
+    pipeline.Finish(record);
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(rec.events.size()));
-  state.counters["slices"] = static_cast<double>(slices) / static_cast<double>(state.iterations());
-  state.counters["max_latency_us"] = max_latency * 1e6;
-  state.counters["mean_latency_us"] =
-      slices > 0 ? sum_latency / static_cast<double>(slices) * 1e6 : 0.0;
+  const auto slices = static_cast<double>(latencies.size());
+  state.counters["slices"] = slices / static_cast<double>(state.iterations());
+  if (latencies.empty()) return;
+  double sum = 0.0;
+  for (const double l : latencies) sum += l;
+  state.counters["mean_latency_us"] = sum / slices * 1e6;
+  const auto p99 = latencies.begin() + static_cast<long>(0.99 * (slices - 1));
+  std::nth_element(latencies.begin(), p99, latencies.end());
+  state.counters["p99_latency_us"] = *p99 * 1e6;
+  state.counters["max_latency_us"] = *std::max_element(latencies.begin(), latencies.end()) * 1e6;
 }
 
 void BM_Pipeline_DynamicRotation(benchmark::State& state) {
