@@ -364,11 +364,8 @@ GroundTruthRow NightCamera::Truth(const World& world, int64_t t_ns) const {
     double u1 = -u0;
     double v1 = -u0;
     for (const BodyPart& part : world.Parts(a)) {
-      for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3d corner((c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0,
-                                     (c & 4) ? 1.0 : -1.0);
-        const auto uv =
-            camera.Project(world.ego().pose, part.pose * corner.cwiseProduct(part.half_extents));
+      for (const Eigen::Vector3d& corner : BoxCorners(part.pose, part.half_extents)) {
+        const auto uv = camera.Project(world.ego().pose, corner);
         if (!uv) continue;
         u0 = std::min(u0, uv->x());
         v0 = std::min(v0, uv->y());

@@ -537,21 +537,15 @@ WindowRect ShadowWindow(const Camera& camera, const Eigen::Isometry3d& camera_po
     v0 = std::min(v0, v);
     v1 = std::max(v1, v);
   };
-  std::array<Eigen::Vector3d, 8> corners;
   for (const std::vector<BodyPart>& actor : parts) {
     for (const BodyPart& part : actor) {
       for (const Eigen::Vector3d& lamp : lamps) {
         const double reach = (part.pose.translation() - lamp).norm() + part.half_extents.norm();
-        const Eigen::Vector3d half =
-            part.half_extents + Eigen::Vector3d::Constant(kTexelPerM * reach);
+        const std::array<Eigen::Vector3d, 8> corners = BoxCorners(
+            part.pose, part.half_extents + Eigen::Vector3d::Constant(kTexelPerM * reach));
         bool in_front = false;
-        for (int k = 0; k < 8; ++k) {
-          const Eigen::Vector3d local((k & 1) ? half.x() : -half.x(),
-                                      (k & 2) ? half.y() : -half.y(),
-                                      (k & 4) ? half.z() : -half.z());
-          corners[static_cast<std::size_t>(k)] = part.pose * local;
-          in_front =
-              in_front || (corners[static_cast<std::size_t>(k)] - lamp).dot(forward) > kShadowNearM;
+        for (const Eigen::Vector3d& c : corners) {
+          in_front = in_front || (c - lamp).dot(forward) > kShadowNearM;
         }
         if (!in_front) continue;
         for (const Eigen::Vector3d& c : corners) {

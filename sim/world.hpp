@@ -8,6 +8,7 @@
 /// Frames as in scenario.hpp: x along the road, y left, z up.
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -61,6 +62,20 @@ struct BodyPart {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< Part centre to world.
   Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();  ///< Box half sizes in the part frame.
 };
+
+/// The eight corners of the box of half sizes half_extents placed by pose: corner k takes the
+/// positive half along x, y and z where bit 0, 1 and 2 of k are set.
+inline std::array<Eigen::Vector3d, 8> BoxCorners(const Eigen::Isometry3d& pose,
+                                                 const Eigen::Vector3d& half_extents) {
+  std::array<Eigen::Vector3d, 8> corners;
+  for (std::size_t k = 0; k < 8; ++k) {
+    const Eigen::Vector3d local((k & 1) != 0 ? half_extents.x() : -half_extents.x(),
+                                (k & 2) != 0 ? half_extents.y() : -half_extents.y(),
+                                (k & 4) != 0 ? half_extents.z() : -half_extents.z());
+    corners[k] = pose * local;
+  }
+  return corners;
+}
 
 /// A street-lamp post of environment.street_lamps: a static pole on the pavement.
 struct LampPost {

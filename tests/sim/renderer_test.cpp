@@ -808,10 +808,7 @@ TEST(RendererTest, ADistortingLensShowsObjectsWhereProjectPutsThem) {
   // a pixel), not as a pinhole would (over 2 px away).
   double lens_u0 = 1e9, lens_u1 = -1e9, pin_u0 = 1e9, pin_u1 = -1e9;
   for (const BodyPart& part : world.Parts(0)) {
-    for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3d corner((c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0,
-                                   (c & 4) ? 1.0 : -1.0);
-      const Eigen::Vector3d p = part.pose * corner.cwiseProduct(part.half_extents);
+    for (const Eigen::Vector3d& p : BoxCorners(part.pose, part.half_extents)) {
       lens_u0 = std::min(lens_u0, camera.Project(ego, p)->x());
       lens_u1 = std::max(lens_u1, camera.Project(ego, p)->x());
       pin_u0 = std::min(pin_u0, pinhole.Project(ego, p)->x());

@@ -832,5 +832,21 @@ TEST(WorldTest, PedestrianPartsFollowTheGait) {
   EXPECT_TRUE(post[0].pose.translation().isApprox(Eigen::Vector3d(10.0, -4.0, 2.5)));
 }
 
+TEST(WorldTest, BoxCornersAreTheBoxsEightCornersInBitOrder) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.rotate(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1.0, 2.0, 3.0).normalized()));
+  pose.pretranslate(Eigen::Vector3d(4.0, -1.0, 0.5));
+  const Eigen::Vector3d half(0.3, 0.2, 0.9);
+  const auto corners = BoxCorners(pose, half);
+  for (std::size_t k = 0; k < 8; ++k) {
+    const Eigen::Vector3d local = pose.inverse() * corners[k];
+    EXPECT_NEAR(local.x(), (k & 1) != 0 ? 0.3 : -0.3, 1e-12) << k;
+    EXPECT_NEAR(local.y(), (k & 2) != 0 ? 0.2 : -0.2, 1e-12) << k;
+    EXPECT_NEAR(local.z(), (k & 4) != 0 ? 0.9 : -0.9, 1e-12) << k;
+    // Opposite corners (complementary bits) meet at the centre.
+    EXPECT_LT((0.5 * (corners[k] + corners[7 - k]) - pose.translation()).norm(), 1e-12) << k;
+  }
+}
+
 }  // namespace
 }  // namespace noctua::sim
