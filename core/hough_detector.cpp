@@ -42,6 +42,14 @@ void HoughDetector::Params::Validate() const {
                           << p.time_scale_px_per_ms << ": expected a finite value > 0");
   NOCTUA_THROW_UNLESS(p.cell_px >= 1 && p.cell_px <= 64,
                       "HoughDetector::Params.cell_px = " << p.cell_px << ": expected in [1, 64]");
+  // The grid with its border is indexed in 32 bits, twice per cell (by polarity).
+  const uint64_t grid_cells =
+      static_cast<uint64_t>((p.resolution.width + p.cell_px - 1) / p.cell_px + 2) *
+      static_cast<uint64_t>((p.resolution.height + p.cell_px - 1) / p.cell_px + 2);
+  NOCTUA_THROW_UNLESS(grid_cells <= (uint64_t{1} << 28),
+                      "HoughDetector::Params.cell_px = "
+                          << p.cell_px << ": a grid of " << grid_cells << " cells on "
+                          << p.resolution.ToString() << ", expected at most 2^28 (larger cells)");
   NOCTUA_THROW_UNLESS(p.sample_radius_px > 0.0 && p.sample_radius_px <= kMaxSampleCells * p.cell_px,
                       "HoughDetector::Params.sample_radius_px = "
                           << p.sample_radius_px << ": expected in (0, " << kMaxSampleCells
@@ -168,7 +176,8 @@ HoughDetector::HoughDetector(Params params) : params_(params) {
   cell_comp_.assign(cells, 0);
   cells_.assign(cells + 1, 0);
   queue_.assign(cells + 1, 0);
-  // Carried-over votes plus new ones stay within max_triples + 1 per round (see FindPlane).
+  // Carried-over votes plus new ones stay within max(the last round's, max_triples + 1): see
+  // FindPlane; the reserve leaves a round's worth more.
   votes_.reserve(static_cast<std::size_t>(params_.max_triples) +
                  static_cast<std::size_t>(params_.max_rounds) + 1);
   acc_.assign(

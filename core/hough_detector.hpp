@@ -229,7 +229,6 @@ class HoughDetector {
   void Prepare(EventSpan slice);
   void BuildActiveList();
   bool CastVote(uint32_t i1);
-  bool PickNeighbour(uint32_t i1, uint32_t exclude, uint32_t& out);
   int Neighbourhood(uint32_t centre, std::array<uint32_t, 9>& cells) const;
   /// Fills region_start_ and region_cells_: each accumulator cell's 3x3 neighbourhood
   /// (Neighbourhood; a pole-centred one is the pole and row 1).
@@ -283,7 +282,7 @@ class HoughDetector {
   std::vector<uint32_t> cell_start_;  // offsets into order_ by key 2 * cell + polarity
   std::vector<uint32_t> order_;       // events sorted by cell
   std::vector<uint32_t> cell_active_;
-  std::vector<uint32_t> cell_count_;  // inliers per cell (scratch)
+  std::vector<uint32_t> cell_count_;  // scratch: Prepare's cursor per key, then inliers per cell
   std::vector<uint32_t> cell_stamp_;
   std::vector<int32_t> cell_comp_;  // component labels (CoherentInliers; 0 between calls)
   uint32_t stamp_ = 0;

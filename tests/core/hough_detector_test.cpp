@@ -82,43 +82,66 @@ const Object* Nearest(const std::vector<Object>& objects, double x, double y) {
 }
 
 // Whatever triples the seed draws: the bar's leading (ON) and trailing (OFF) edges are parallel
-// planes 2.8 px apart along the normal, and a plane fitted to both is tilted (before planes kept
-// to one polarity, 5 of 12 seeds gave a normal 7.6 deg off and 1.8x the speed at 135 deg).
+// planes 2.8 px apart along the normal, and a plane fitted to both is tilted (with planes of both
+// polarities, 11 of these 96 runs fail, the worst with a normal 7.6 deg off and 1.8x the speed).
 TEST(HoughDetectorTest, ASingleMovingBarIsOneObjectWithItsVelocity) {
   for (const double alpha : {0.0, 30.0, 135.0, 250.0}) {
     const double speed = 500.0;
     const auto ev = Bar(120, 90, alpha, 4, 40, speed, 10000);
     ASSERT_GT(ev.size(), 800u);
-    for (const auto& [method, seed] :
-         std::vector<std::pair<VelocityMethod, uint64_t>>{{VelocityMethod::kNormalFlow, 1},
-                                                          {VelocityMethod::kNormalFlow, 5},
-                                                          {VelocityMethod::kNormalFlow, 8},
-                                                          {VelocityMethod::kPlaneNormal, 1},
-                                                          {VelocityMethod::kPlaneNormal, 3},
-                                                          {VelocityMethod::kPlaneNormal, 10},
-                                                          {VelocityMethod::kPlaneNormal, 12}}) {
-      SCOPED_TRACE("alpha " + std::to_string(alpha) + ", seed " + std::to_string(seed) +
-                   (method == VelocityMethod::kPlaneNormal ? ", plane normal" : ", normal flow"));
+    for (const VelocityMethod method :
+         {VelocityMethod::kNormalFlow, VelocityMethod::kPlaneNormal}) {
+      for (uint64_t seed = 1; seed <= 12; ++seed) {
+        SCOPED_TRACE("alpha " + std::to_string(alpha) + ", seed " + std::to_string(seed) +
+                     (method == VelocityMethod::kPlaneNormal ? ", plane normal" : ", normal flow"));
+        HoughDetector::Params p;
+        p.velocity = method;
+        p.seed = seed;
+        HoughDetector detector(p);
+        std::vector<Object> out;
+        detector.Detect(ev, out);
+        ASSERT_EQ(out.size(), 1u);
+        const Object& o = out[0];
+        // A straight edge: its plane's normal flow is the velocity too.
+        EXPECT_LT(AngleDeg(o.vx_px_s, o.vy_px_s, std::cos(alpha * kDeg), std::sin(alpha * kDeg)),
+                  3.0);
+        EXPECT_NEAR(o.speed_px_s(), speed, 0.1 * speed);
+        EXPECT_GE(o.event_count, ev.size() * 95 / 100);
+        // The centroid sits at the bar's centre at mid-slice (2.5 px along the motion).
+        EXPECT_NEAR(o.cx, 120 + 2.5 * std::cos(alpha * kDeg), 1.5);
+        EXPECT_NEAR(o.cy, 90 + 2.5 * std::sin(alpha * kDeg), 1.5);
+        // The plane's normal lies in the plane spanned by the motion direction and time.
+        const double normal_azimuth = std::atan2(o.normal.y(), o.normal.x()) / kDeg;
+        const double off = std::fmod(std::abs(normal_azimuth - alpha) + 360.0, 180.0);
+        EXPECT_LT(std::min(off, 180.0 - off), 5.0);
+      }
+    }
+  }
+}
+
+// The paths the defaults leave out: planes of both polarities, a grid whose last cells are cut
+// by the sensor's edge (7 px cells on 240 x 180) and the largest sampling radius (4 cells), near
+// the sensor's corner. The bar is found whole; with planes of one polarity, with its velocity.
+TEST(HoughDetectorTest, OtherGridsAndPlanesOfBothPolaritiesFindTheBar) {
+  const auto ev = Bar(200, 150, 0.0, 4, 40, 500.0, 10000);
+  for (const bool polarity_planes : {false, true}) {
+    for (const auto& [cell, radius] : std::vector<std::pair<int, double>>{{7, 28.0}, {3, 2.0}}) {
+      SCOPED_TRACE("polarity_planes " + std::to_string(polarity_planes) + ", cell " +
+                   std::to_string(cell) + " px, radius " + std::to_string(radius) + " px");
       HoughDetector::Params p;
-      p.velocity = method;
-      p.seed = seed;
+      p.polarity_planes = polarity_planes;
+      p.cell_px = cell;
+      p.sample_radius_px = radius;
+      p.velocity = VelocityMethod::kPlaneNormal;
       HoughDetector detector(p);
       std::vector<Object> out;
       detector.Detect(ev, out);
       ASSERT_EQ(out.size(), 1u);
-      const Object& o = out[0];
-      // A straight edge: its plane's normal flow is the velocity too.
-      EXPECT_LT(AngleDeg(o.vx_px_s, o.vy_px_s, std::cos(alpha * kDeg), std::sin(alpha * kDeg)),
-                3.0);
-      EXPECT_NEAR(o.speed_px_s(), speed, 0.1 * speed);
-      EXPECT_GE(o.event_count, ev.size() * 95 / 100);
-      // The centroid sits at the bar's centre at mid-slice (2.5 px along the motion).
-      EXPECT_NEAR(o.cx, 120 + 2.5 * std::cos(alpha * kDeg), 1.5);
-      EXPECT_NEAR(o.cy, 90 + 2.5 * std::sin(alpha * kDeg), 1.5);
-      // The plane's normal lies in the plane spanned by the motion direction and time.
-      const double normal_azimuth = std::atan2(o.normal.y(), o.normal.x()) / kDeg;
-      const double off = std::fmod(std::abs(normal_azimuth - alpha) + 360.0, 180.0);
-      EXPECT_LT(std::min(off, 180.0 - off), 5.0);
+      EXPECT_GE(out[0].event_count, ev.size() * 95 / 100);
+      // With both polarities in a plane its normal may be tilted by the two edges (above).
+      if (!polarity_planes) continue;
+      EXPECT_LT(AngleDeg(out[0].vx_px_s, out[0].vy_px_s, 1.0, 0.0), 5.0);
+      EXPECT_NEAR(out[0].speed_px_s(), 500.0, 50.0);
     }
   }
 }
@@ -266,7 +289,12 @@ TEST(HoughDetectorTest, ResultsDependOnTheSeedAndSliceOnlyNotOnHistory) {
   HoughDetector other(p);
   std::vector<Object> d;
   other.Detect(slices[9], d);
-  EXPECT_EQ(d.size(), a.size());
+  ASSERT_EQ(d.size(), a.size());
+  bool votes_differ = false;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    votes_differ = votes_differ || d[k].votes != a[k].votes || d[k].normal != a[k].normal;
+  }
+  EXPECT_TRUE(votes_differ);
 }
 
 TEST(HoughDetectorTest, DetectDoesNotAllocateAfterWarmUp) {

@@ -47,9 +47,13 @@ TEST(RandomTest, SplitMix64BelowIsUniformAndInRange) {
   }
   // Each count is binomial(70000, 1/7): mean 10000, sd 92.6; 5 sd either side.
   for (const int c : counts) EXPECT_NEAR(c, 10000, 463);
+  // The same seed and stream repeat the draws; another stream does not.
+  SplitMix64 first(7, "below");
   SplitMix64 again(7, "below");
   SplitMix64 other(7, "other");
-  EXPECT_NE(again.NextU64(), other.NextU64());
+  const uint64_t x = first.NextU64();
+  EXPECT_EQ(again.NextU64(), x);
+  EXPECT_NE(other.NextU64(), x);
 }
 
 TEST(RandomTest, UniformMoments) {

@@ -84,7 +84,7 @@ void RunPaired(benchmark::State& state, const Recording& rec, const LcHarris::Pa
     eharris_seconds += eharris_this;
     lc_passes += static_cast<uint64_t>(lc_per_iteration);
     ++eharris_passes;
-    const double lc_pass = lc_this / lc_per_iteration;
+    const double lc_pass = std::max(lc_this / lc_per_iteration, 1e-9);
     lc_per_iteration =
         static_cast<int>(std::clamp(std::round(eharris_this / lc_pass), 1.0, 1000.0));
   }
