@@ -842,13 +842,16 @@ bool HoughDetector::NormalFlow(const Object& o, double& vx, double& vy) {
     return row * columns + (by_pixel ? column_of(i) : 0);
   };
   auto counting_sort = [&](std::size_t keys, auto&& key, auto&& in, auto&& place) {
+    // Counts, their running sums (each key's end), then the events placed from the last one
+    // back, each end stepped down to its key's start: stable, and the starts are left in place.
     flow_start_.assign(keys + 1, 0);
-    for (const uint32_t i : in) ++flow_start_[key(i) + 1];
-    for (std::size_t k = 1; k < flow_start_.size(); ++k) flow_start_[k] += flow_start_[k - 1];
-    for (const uint32_t i : in) place(flow_start_[key(i)]++, i);
-    // Each start was advanced to the next one's: shift back.
-    for (std::size_t k = flow_start_.size() - 1; k > 0; --k) flow_start_[k] = flow_start_[k - 1];
-    flow_start_[0] = 0;
+    for (const uint32_t i : in) ++flow_start_[key(i)];
+    for (std::size_t k = 1; k < keys; ++k) flow_start_[k] += flow_start_[k - 1];
+    flow_start_[keys] = static_cast<uint32_t>(in.size());
+    for (std::size_t j = in.size(); j-- > 0;) {
+      const uint32_t i = in[j];
+      place(--flow_start_[key(i)], i);
+    }
   };
   std::span<const uint32_t> sorted = members_;
   if (!by_pixel) {
