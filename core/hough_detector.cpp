@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <utility>
 
 #include "core/check.hpp"
 #include "core/timing.hpp"
@@ -864,15 +863,13 @@ bool HoughDetector::NormalFlow(const Object& o, double& vx, double& vy) {
   counting_sort(2 * bh * columns, key_of, sorted, [&](uint32_t at, uint32_t i) {
     flow_points_[at] = {px_[i], py_[i], pt_[i]};
   });
-  // Visits the object's events of polarity pol in rows y0..y1, in each row y those in the
-  // columns x_range(y) returns (first, last).
-  auto visit = [&](int y0, int y1, uint8_t pol, auto&& x_range, auto&& fn) {
+  // Visits the object's events of polarity pol within the pixel box [x0, x1] x [y0, y1].
+  auto visit = [&](int x0, int x1, int y0, int y1, uint8_t pol, auto&& fn) {
+    x0 = std::max(x0, bx0);
+    x1 = std::min(x1, bx1);
+    if (x0 > x1) return;
+    const auto fx1 = static_cast<float>(x1);
     for (int y = std::max(y0, by0); y <= std::min(y1, by1); ++y) {
-      const auto [row_x0, row_x1] = x_range(y);
-      const int x0 = std::max(row_x0, bx0);
-      const int x1 = std::min(row_x1, bx1);
-      if (x0 > x1) continue;
-      const auto fx1 = static_cast<float>(x1);
       const std::size_t row =
           (static_cast<std::size_t>(pol) * bh + static_cast<std::size_t>(y - by0)) * columns;
       const FlowPoint* p;
@@ -900,8 +897,7 @@ bool HoughDetector::NormalFlow(const Object& o, double& vx, double& vy) {
     // from the spatial spread where the fit is ill-conditioned (a band thinner than the window).
     double n = 0.0, sx = 0.0, sy = 0.0, st = 0.0;
     double sxx = 0.0, sxy = 0.0, syy = 0.0, sxt = 0.0, syt = 0.0;
-    const auto window = [&](int) { return std::pair<int, int>(x - r, x + r); };
-    visit(y - r, y + r, pol, window, [&](const FlowPoint& e) {
+    visit(x - r, x + r, y - r, y + r, pol, [&](const FlowPoint& e) {
       const double dx = e.x - px_[i];
       const double dy = e.y - py_[i];
       const double dt = (e.t - pt_[i]) * inv_s;  // ms
@@ -949,31 +945,10 @@ bool HoughDetector::NormalFlow(const Object& o, double& vx, double& vy) {
     // the slope low).
     const double ext_x = std::abs(nx) * reach + std::abs(ny) * r;
     const double ext_y = std::abs(ny) * reach + std::abs(nx) * r;
-    // Per row, the columns of the strip |u| <= reach, |w| <= r (a little wider, for rounding;
-    // every event visited is weighed by the exact test below, so only those outside are skipped).
-    const auto strip = [&](int row) {
-      const double dy = row - y;
-      double lo = -ext_x;
-      double hi = ext_x;
-      auto slab = [&](double a, double b, double half) {  // a dx + b in [-half, half]
-        if (std::abs(a) < 1e-9) {
-          if (std::abs(b) > half + 1e-9) hi = lo - 1.0;
-          return;
-        }
-        const double e0 = (-half - b) / a;
-        const double e1 = (half - b) / a;
-        lo = std::max(lo, std::min(e0, e1));
-        hi = std::min(hi, std::max(e0, e1));
-      };
-      slab(nx, ny * dy, reach);
-      slab(-ny, nx * dy, static_cast<double>(r));
-      if (!(lo <= hi)) return std::pair<int, int>(1, 0);
-      return std::pair<int, int>(x + static_cast<int>(std::ceil(lo - 1e-6)),
-                                 x + static_cast<int>(std::floor(hi + 1e-6)));
-    };
     double m2 = 0.0, su = 0.0, st2 = 0.0, sut = 0.0, stt = 0.0;
-    visit(static_cast<int>(std::floor(y - ext_y)), static_cast<int>(std::ceil(y + ext_y)), pol,
-          strip, [&](const FlowPoint& e) {
+    visit(static_cast<int>(std::floor(x - ext_x)), static_cast<int>(std::ceil(x + ext_x)),
+          static_cast<int>(std::floor(y - ext_y)), static_cast<int>(std::ceil(y + ext_y)), pol,
+          [&](const FlowPoint& e) {
             const double dx = e.x - px_[i];
             const double dy = e.y - py_[i];
             const double u = nx * dx + ny * dy;
