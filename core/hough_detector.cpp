@@ -297,7 +297,7 @@ void HoughDetector::BuildActiveList() {
 }
 
 std::size_t HoughDetector::OccupiedCells(std::span<const uint32_t> events) {
-  return CellsOf(events, NextStamp());
+  return CellsOf(events, NextStamp(), cells_.data());
 }
 
 void HoughDetector::Deactivate(std::span<const uint32_t> events) {
@@ -670,8 +670,8 @@ void HoughDetector::CoherentInliers() {
   for (std::size_t k = 0; k < n_cells; ++k) cell_comp_[cells[k]] = 0;
 }
 
-std::size_t HoughDetector::CellsOf(std::span<const uint32_t> events, uint32_t stamp) {
-  uint32_t* const cells = cells_.data();
+std::size_t HoughDetector::CellsOf(std::span<const uint32_t> events, uint32_t stamp,
+                                   uint32_t* cells) {
   std::size_t n = 0;
   for (const uint32_t i : events) {
     const uint32_t c = cell_of_[i];
@@ -706,7 +706,7 @@ void HoughDetector::RefinePlane(Plane& plane) {
     // no events), of the plane's polarity with polarity_planes.
     const uint32_t stamp = NextStamp();
     uint32_t* const cells = cells_.data();
-    const std::size_t core = CellsOf(cand_, stamp);
+    const std::size_t core = CellsOf(cand_, stamp, cells);
     std::size_t n_cells = core;
     for (std::size_t k = 0; k < core; ++k) {
       for (const uint32_t d : around_) {
@@ -741,14 +741,7 @@ void HoughDetector::Grow(int32_t label) {
   // cells of at least grow_min_cell_events active events (the border's cells have none).
   const uint32_t stamp = NextStamp();
   uint32_t* const queue = queue_.data();
-  std::size_t end = 0;
-  for (const uint32_t i : cand_) {
-    const uint32_t c = cell_of_[i];
-    const bool fresh = cell_stamp_[c] != stamp;
-    cell_stamp_[c] = stamp;
-    queue[end] = c;
-    end += fresh ? std::size_t{1} : std::size_t{0};
-  }
+  std::size_t end = CellsOf(cand_, stamp, queue);
   const uint32_t min_events = params_.grow_min_cell_events;
   for (std::size_t q = 0; q < end; ++q) {
     const uint32_t c = queue[q];

@@ -254,9 +254,9 @@ class HoughDetector {
   [[nodiscard]] uint32_t CellOf(int cx, int cy) const {
     return static_cast<uint32_t>((cy + 1) * pad_w_ + cx + 1);
   }
-  /// Stamps the cells of events with stamp and lists each once in cells_ (first occurrence
-  /// order); returns how many.
-  std::size_t CellsOf(std::span<const uint32_t> events, uint32_t stamp);
+  /// Stamps the cells of events with stamp and lists each once in cells (first occurrence
+  /// order; room for one more than the grid's cells); returns how many.
+  std::size_t CellsOf(std::span<const uint32_t> events, uint32_t stamp, uint32_t* cells);
 
   Params params_;
   HoughCounters counters_;
