@@ -321,8 +321,8 @@ bool HoughDetector::CastVote(uint32_t i1) {
   };
   if (params_.local_sampling) {
     // The grid cells that the square of side 2 * sample_radius_px around the first event
-    // touches (3 or 4 cells a side at the defaults, not the 5 of the cells' own neighbourhood:
-    // half the draws fall outside the sampling ball otherwise). The events of a row's cells are
+    // touches (3 or 4 cells a side at the defaults, not the 5 of the cells' own neighbourhood,
+    // which would draw outside the sampling ball more often). The events of a row's cells are
     // contiguous in order_, so the r-th event of the window is found from the rows' counts alone
     // (the draws reject the inactive ones).
     constexpr int kSide = 2 * kMaxSampleCells + 1;
