@@ -708,15 +708,8 @@ void HoughDetector::RefinePlane(Plane& plane) {
     uint32_t* const cells = cells_.data();
     const std::size_t core = CellsOf(cand_, stamp, cells);
     std::size_t n_cells = core;
-    for (std::size_t k = 0; k < core; ++k) {
-      for (const uint32_t d : around_) {
-        const uint32_t nb = cells[k] + d;
-        const bool fresh = cell_stamp_[nb] != stamp;
-        cell_stamp_[nb] = stamp;
-        cells[n_cells] = nb;
-        n_cells += fresh ? std::size_t{1} : std::size_t{0};
-      }
-    }
+    for (std::size_t k = 0; k < core; ++k)
+      n_cells = AddNeighbours(cells[k], stamp, 0, cells, n_cells);
     cand_next_.resize(n_);
     uint32_t* const out = cand_next_.data();
     std::size_t kept = 0;
@@ -743,16 +736,8 @@ void HoughDetector::Grow(int32_t label) {
   uint32_t* const queue = queue_.data();
   std::size_t end = CellsOf(cand_, stamp, queue);
   const uint32_t min_events = params_.grow_min_cell_events;
-  for (std::size_t q = 0; q < end; ++q) {
-    const uint32_t c = queue[q];
-    for (const uint32_t d : around_) {
-      const uint32_t nb = c + d;
-      const bool join = cell_stamp_[nb] != stamp && cell_active_[nb] >= min_events;
-      cell_stamp_[nb] = join ? stamp : cell_stamp_[nb];
-      queue[end] = nb;
-      end += join ? std::size_t{1} : std::size_t{0};
-    }
-  }
+  for (std::size_t q = 0; q < end; ++q)
+    end = AddNeighbours(queue[q], stamp, min_events, queue, end);
   members_.resize(n_);
   uint32_t* const out = members_.data();
   std::size_t kept = 0;

@@ -257,6 +257,20 @@ class HoughDetector {
   /// Stamps the cells of events with stamp and lists each once in cells (first occurrence
   /// order; room for one more than the grid's cells); returns how many.
   std::size_t CellsOf(std::span<const uint32_t> events, uint32_t stamp, uint32_t* cells);
+  /// Lists after cells[0 .. n) each of cell c's eight neighbours not stamped with stamp that
+  /// holds at least min_events active events, and stamps it; returns the new count. Branch
+  /// free: every neighbour is written, the count advanced by the test.
+  std::size_t AddNeighbours(uint32_t c, uint32_t stamp, uint32_t min_events, uint32_t* cells,
+                            std::size_t n) {
+    for (const uint32_t d : around_) {
+      const uint32_t nb = c + d;
+      const bool join = cell_stamp_[nb] != stamp && cell_active_[nb] >= min_events;
+      cell_stamp_[nb] = join ? stamp : cell_stamp_[nb];
+      cells[n] = nb;
+      n += join ? std::size_t{1} : std::size_t{0};
+    }
+    return n;
+  }
 
   Params params_;
   HoughCounters counters_;
