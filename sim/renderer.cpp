@@ -39,6 +39,9 @@ constexpr double kShadowNearM = 0.05;
 constexpr double kShadowFarM = 300.0;
 constexpr double kShadowBiasRel = 1e-3;
 constexpr double kShadowBiasM = 0.02;
+// The headlight cache is used for the pavement and verges only with the camera this far above
+// the kerb's plane at least (so that its rays meet that plane in front of it).
+constexpr double kKerbCacheClearanceM = 0.05;
 // The headlight cache is filled again once the body's height or tilt moved by more than these.
 constexpr double kCacheHeightM = 1e-6;
 constexpr double kCacheTiltRad = 1e-9;
@@ -181,7 +184,7 @@ flat in float v_albedo;
 flat in float v_texture_amplitude;
 flat in uint v_id;
 #if CACHE_PASS
-layout(location = 0) out vec2 o_headlights;
+layout(location = 0) out vec4 o_headlights;
 #else
 layout(location = 0) out float o_lux;
 layout(location = 1) out float o_depth;
@@ -205,7 +208,8 @@ uniform sampler2D u_shadow1;
 uniform sampler2DArray u_lightmap_texture;
 uniform vec4 u_lightmap;
 uniform vec2 u_lightmap_half;
-// Per pixel, each headlight's light on the ground plane z = 0 seen there, before its shadow.
+// Per pixel, each headlight's light on the ground plane z = 0 (r, g) and on the plane at the
+// kerb's height (b, a) seen there, before its shadow.
 uniform sampler2D u_headlight_cache;
 uniform float u_kerb_height;
 
@@ -318,9 +322,9 @@ float Headlight(vec3 d) {
   return cd;
 }
 
-// Headlight h's light (lux) on the fragment's surface of normal n, before its shadow.
-float HeadlightOn(int h, vec3 n) {
-  vec3 l = v_position - u_headlights[h];
+// Headlight h's light (lux) on a surface at p of normal n, before its shadow.
+float HeadlightOn(int h, vec3 p, vec3 n) {
+  vec3 l = p - u_headlights[h];
   float d2 = max(dot(l, l), 1e-2);
   float cosine = max(-dot(n, l), 0.0) * inversesqrt(d2);
   return cosine > 0.0 ? Headlight(u_world_to_body * l) * cosine / d2 : 0.0;
@@ -328,7 +332,12 @@ float HeadlightOn(int h, vec3 n) {
 
 void main() {
 #if CACHE_PASS
-  o_headlights = vec2(HeadlightOn(0, vec3(0.0, 0.0, 1.0)), HeadlightOn(1, vec3(0.0, 0.0, 1.0)));
+  // The fragment is on the plane z = 0; the point of the kerb's plane on the same ray is nearer
+  // the camera (which is above it: Render uses this half of the cache only then).
+  vec3 up = vec3(0.0, 0.0, 1.0);
+  vec3 kerb = u_camera + (v_position - u_camera) * ((u_camera.z - u_kerb_height) / u_camera.z);
+  o_headlights = vec4(HeadlightOn(0, v_position, up), HeadlightOn(1, v_position, up),
+                      HeadlightOn(0, kerb, up), HeadlightOn(1, kerb, up));
 #else
   vec3 n = normalize(v_normal);
 #if SURFACE == 1
@@ -353,11 +362,16 @@ void main() {
   }
 #endif
 #if BEAM > 0 && HEADLIGHT_CACHE
-  vec2 cached = texelFetch(u_headlight_cache, ivec2(gl_FragCoord.xy), 0).rg;
-  e += cached.x * Lit(0, v_position);
-  e += cached.y * Lit(1, v_position);
+  vec4 cached = texelFetch(u_headlight_cache, ivec2(gl_FragCoord.xy), 0);
+#if SURFACE == 1
+  vec2 here = cached.xy;  // The road is at z = 0.
+#else
+  vec2 here = v_position.z > 0.5 * u_kerb_height ? cached.zw : cached.xy;
+#endif
+  e += here.x * Lit(0, v_position);
+  e += here.y * Lit(1, v_position);
 #elif BEAM > 0
-  for (int h = 0; h < 2; ++h) e += HeadlightOn(h, n) * Lit(h, v_position);
+  for (int h = 0; h < 2; ++h) e += HeadlightOn(h, v_position, n) * Lit(h, v_position);
 #endif
   o_lux = albedo * e;
   o_depth = length(v_position - u_camera);
@@ -375,7 +389,8 @@ struct Variant {
   bool shadows = false;
   int beam = 0;  // 0 off, 1 low, 2 high.
   bool markings = false;
-  bool headlight_cache = false;  // The headlights' light read from the per-pixel ground cache.
+  bool headlight_cache = false;  // The headlights' light read from the per-pixel ground cache
+                                 // (horizontal ground at road level or the kerb's height only).
   bool cache_pass = false;       // The program that fills that cache.
 };
 // Street-lamp light of a variant: summed per fragment, or one layer of the baked ground light.
@@ -649,7 +664,8 @@ struct Renderer::Gl {
   GLuint cache_texture = 0;
   GLuint cache_fbo = 0;
   GLuint cache_program = 0;
-  GLint c_view = -1, c_projection = -1, c_headlights = -1, c_world_to_body = -1;
+  GLint c_view = -1, c_projection = -1, c_headlights = -1, c_world_to_body = -1, c_camera = -1,
+        c_kerb_height = -1;
   // The static scene's vertices, grouped by (surface, light): the first vertex and the count.
   std::array<GLint, kSurfaces * kLights> group_first{};
   std::array<GLsizei, kSurfaces * kLights> group_count{};
@@ -956,10 +972,12 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     gl_->c_projection = gl.GetUniformLocation(gl_->cache_program, "u_projection");
     gl_->c_headlights = gl.GetUniformLocation(gl_->cache_program, "u_headlights");
     gl_->c_world_to_body = gl.GetUniformLocation(gl_->cache_program, "u_world_to_body");
+    gl_->c_camera = gl.GetUniformLocation(gl_->cache_program, "u_camera");
+    gl_->c_kerb_height = gl.GetUniformLocation(gl_->cache_program, "u_kerb_height");
     gl.GenTextures(1, &gl_->cache_texture);
     gl.BindTexture(GL_TEXTURE_2D, gl_->cache_texture);
-    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RG32F, render_camera_.width(), render_camera_.height(), 0,
-                  GL_RG, GL_FLOAT, nullptr);
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, render_camera_.width(), render_camera_.height(), 0,
+                  GL_RGBA, GL_FLOAT, nullptr);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     gl.BindTexture(GL_TEXTURE_2D, 0);
@@ -1096,6 +1114,9 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
       gl.UniformMatrix4fv(g.c_projection, 1, GL_FALSE, projection.data());
       gl.Uniform3fv(g.c_headlights, 2, head_uniform);
       gl.UniformMatrix3fv(g.c_world_to_body, 1, GL_FALSE, to_body.data());
+      gl.Uniform3f(g.c_camera, static_cast<float>(eye.x()), static_cast<float>(eye.y()),
+                   static_cast<float>(eye.z()));
+      gl.Uniform1f(g.c_kerb_height, static_cast<float>(scenario_.environment.road.kerb_height_m));
       gl.BindVertexArray(g.vao[2]);
       gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(plane.vertices().size()));
       gl.BindVertexArray(0);
@@ -1148,6 +1169,8 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   gl.ActiveTexture(GL_TEXTURE0);
 
   const Road& road = scenario_.environment.road;
+  // The cache's kerb-level half holds only while the camera is above the kerb's plane.
+  const bool kerb_cache = eye.z() > road.kerb_height_m + kKerbCacheClearanceM;
   const int beam_index = beam == Headlights::kOff ? 0 : (beam == Headlights::kLowBeam ? 1 : 2);
   auto draw = [&](int surface, int light, bool with_shadows, GLuint vao, GLint first,
                   GLsizei count) {
@@ -1158,7 +1181,8 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
                        .shadows = with_shadows,
                        .beam = beam_index,
                        .markings = road.markings,
-                       .headlight_cache = surface == kAsphaltSurface && g.cache_enabled});
+                       .headlight_cache = g.cache_enabled && (surface == kAsphaltSurface ||
+                                                              (light == kLightmap && kerb_cache))});
     gl.UseProgram(p.id);
     gl.UniformMatrix4fv(p.view, 1, GL_FALSE, view.data());
     gl.UniformMatrix4fv(p.projection, 1, GL_FALSE, projection.data());

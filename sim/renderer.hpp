@@ -33,8 +33,9 @@
 /// Speed (llvmpipe runs both sides of every branch of a block of fragments): the fragment shader
 /// is compiled in variants with each feature fixed; the shadow maps are looked up only inside the
 /// window where an actor's shadow can fall (Options::shadow_window); the headlights' light on the
-/// road is read per pixel from a cache of their light on the ground plane, filled again only when
-/// the body's height or tilt moves (Options::ground_headlight_cache).
+/// road, the pavement and the verges is read per pixel from a cache of their light on the ground
+/// plane and on the kerb's plane, filled again only when the body's height or tilt moves
+/// (Options::ground_headlight_cache).
 ///
 /// Channels (FloatTarget): luminance = E_equiv (lux); depth = the distance from the camera centre
 /// to the surface along the pixel's ray (metres, +infinity where nothing is hit); object id = 0
@@ -108,10 +109,13 @@ class Renderer {
     /// image of its shadow volume); false looks them up at every pixel. The pixels are the
     /// same either way; the window saves most of the lookups' cost.
     bool shadow_window = true;
-    /// The headlights' light on the road read per pixel from a cache of their light on the
-    /// ground plane, filled again only when the body's height or tilt moves (the camera and the
-    /// lamps ride on the body, so each pixel sees the same point of the plane relative to them);
-    /// false computes it at every asphalt fragment. The two differ by float rounding only.
+    /// The headlights' light on the road, the pavement and the verges read per pixel from a
+    /// cache of their light on the ground plane and on the plane at the kerb's height, filled
+    /// again only when the body's height or tilt moves (the camera and the lamps ride on the
+    /// body, so each pixel sees the same point of each plane relative to them); false computes
+    /// it at every such fragment. The two differ by float rounding only. (The pavement and
+    /// verges take it with street lamps on, whose light on them is baked, and with the camera
+    /// above the kerb.)
     bool ground_headlight_cache = true;
     double near_m = 0.1;  ///< Clip planes.
     double far_m = 1000.0;
