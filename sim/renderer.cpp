@@ -208,6 +208,10 @@ uniform sampler2D u_shadow1;
 uniform sampler2DArray u_lightmap_texture;
 uniform vec4 u_lightmap;
 uniform vec2 u_lightmap_half;
+// The same on the kerbs' four vertical faces: row 2 f at the foot of face f, row 2 f + 1 at its
+// top, the texels along x as the ground's; u_kerb_faces holds each face's y.
+uniform sampler2D u_kerb_lightmap;
+uniform vec4 u_kerb_faces;
 // Per pixel, each headlight's light on the ground plane z = 0 (r, g) and on the plane at the
 // kerb's height (b, a) seen there, before its shadow.
 uniform sampler2D u_headlight_cache;
@@ -349,10 +353,17 @@ void main() {
   float albedo = v_albedo * Texture(v_position.xy + v_position.zz, v_texture_amplitude);
 #endif
   float e = u_ambient_lux;
-#if LIGHTMAP
+#if LIGHTMAP == 1
   // The ground: the baked street-lamp light, bilinear between texels.
   vec2 st = (v_position.xy - u_lightmap.xy) * u_lightmap.zw + u_lightmap_half;
   e += texture(u_lightmap_texture, vec3(st, v_position.z > 0.5 * u_kerb_height ? 1.0 : 0.0)).r;
+#elif LIGHTMAP == 2
+  // A kerb's face: the baked light, bilinear along it and linear in height from foot to top.
+  vec4 off = abs(vec4(v_position.y) - u_kerb_faces);
+  float face = dot(vec4(lessThan(off, vec4(0.01))), vec4(0.0, 1.0, 2.0, 3.0));
+  vec2 st = vec2((v_position.x - u_lightmap.x) * u_lightmap.z + u_lightmap_half.x,
+                 (2.0 * face + 0.5 + clamp(v_position.z / u_kerb_height, 0.0, 1.0)) * 0.125);
+  e += texture(u_kerb_lightmap, st).r;
 #else
   for (int i = 0; i < u_lamp_count; ++i) {
     vec3 l = u_lamps[i].xyz - v_position;
@@ -385,7 +396,7 @@ void main() {
 // is the only one that costs nothing.
 struct Variant {
   int surface = 0;  // How the albedo is found: kTextured or kAsphaltSurface.
-  int light = 0;    // Street lamps: kLampLoop (summed per fragment) or kLightmap (baked).
+  int light = 0;    // Street lamps: kLampLoop (summed per fragment), kLightmap or kKerbLightmap.
   bool shadows = false;
   int beam = 0;  // 0 off, 1 low, 2 high.
   bool markings = false;
@@ -399,9 +410,10 @@ struct Variant {
 constexpr int kTextured = 0;
 constexpr int kAsphaltSurface = 1;
 constexpr int kLampLoop = 0;
-constexpr int kLightmap = 1;  // The ground (object id 0, facing up).
+constexpr int kLightmap = 1;      // The ground (object id 0, facing up).
+constexpr int kKerbLightmap = 2;  // The kerbs' faces (object id 0, facing across the road).
 constexpr int kSurfaces = 2;
-constexpr int kLights = 2;
+constexpr int kLights = 3;
 
 std::string FragmentSource(const Variant& variant) {
   std::string s = "#version 450 core\n";
@@ -646,7 +658,7 @@ struct SceneProgram {
   GLuint id = 0;
   GLint view = -1, projection = -1, camera = -1, ambient = -1, lamp_count = -1, lamps = -1,
         headlights = -1, world_to_body = -1, road = -1, lanes = -1, light = -1, lightmap = -1,
-        lightmap_half = -1, kerb_height = -1;
+        lightmap_half = -1, kerb_height = -1, kerb_faces = -1;
 };
 
 struct Renderer::Gl {
@@ -677,6 +689,8 @@ struct Renderer::Gl {
   GLuint shadow_fbo[2] = {0, 0};
   GLuint shadow_texture[2] = {0, 0};
   GLuint lightmap_texture = 0;  // Street lamps on the ground: layers at road level, kerb height.
+  GLuint kerb_lightmap_texture = 0;  // And on the kerbs' faces (0 without kerbs).
+  std::array<float, 4> kerb_faces{};
   bool use_lightmap = false;
   float lightmap[4] = {0, 0, 0, 0};
   float lightmap_half[2] = {0, 0};
@@ -707,11 +721,14 @@ struct Renderer::Gl {
     p.light = at("u_light");
     p.lightmap = at("u_lightmap");
     p.lightmap_half = at("u_lightmap_half");
-    // Texture units: the shadow maps on 0 and 1, the ground light on 2, the headlight cache on 4.
+    p.kerb_faces = at("u_kerb_faces");
+    // Texture units: the shadow maps on 0 and 1, the ground light on 2, the kerbs' on 3, the
+    // headlight cache on 4.
     gl.UseProgram(p.id);
     gl.Uniform1i(at("u_shadow0"), 0);
     gl.Uniform1i(at("u_shadow1"), 1);
     gl.Uniform1i(at("u_lightmap_texture"), 2);
+    gl.Uniform1i(at("u_kerb_lightmap"), 3);
     gl.Uniform1i(at("u_headlight_cache"), 4);
     return p;
   }
@@ -814,7 +831,18 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
 
   // The street lamps' light on the ground, baked once: the same sum the shader makes for any
   // other surface, at every texel of the ground's extent, at road level and at the kerb's height.
-  if (!gl_->lamps.empty()) {
+  if (options_.baked_street_lamps && !gl_->lamps.empty()) {
+    // The lamps' illuminance on a surface at p of normal n (lux).
+    auto lamp_light = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& n) {
+      double e = 0.0;
+      for (const Eigen::Vector4d& lamp : gl_->lamps) {
+        const Eigen::Vector3d l = lamp.head<3>() - p;
+        if (l.z() <= 0.0) continue;  // Nothing above the lantern's horizontal.
+        const double d2 = std::max(l.squaredNorm(), 1e-2);
+        e += lamp.w() * std::max(n.dot(l), 0.0) / (d2 * std::sqrt(d2));
+      }
+      return e;
+    };
     GLint max_size = 0;
     gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
     const double gx0 = x0;
@@ -832,14 +860,7 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
       for (int j = 0; j < ny; ++j) {
         const double y = gy0 + j * dy;
         for (int i = 0; i < nx; ++i) {
-          const double x = gx0 + i * dx;
-          double e = 0.0;
-          for (const Eigen::Vector4d& lamp : gl_->lamps) {
-            const Eigen::Vector3d l(lamp.x() - x, lamp.y() - y, lamp.z() - z);
-            if (l.z() <= 0.0) continue;
-            const double d2 = std::max(l.squaredNorm(), 1e-2);
-            e += lamp.w() * l.z() / (d2 * std::sqrt(d2));
-          }
+          const double e = lamp_light({gx0 + i * dx, y, z}, Eigen::Vector3d::UnitZ());
           texels[static_cast<std::size_t>(layer) * layer_texels +
                  static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) +
                  static_cast<std::size_t>(i)] = static_cast<float>(e);
@@ -862,6 +883,33 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     gl_->lightmap[3] = static_cast<float>(1.0 / (dy * ny));
     gl_->lightmap_half[0] = static_cast<float>(0.5 / nx);
     gl_->lightmap_half[1] = static_cast<float>(0.5 / ny);
+    if (kh > 0.0) {
+      // The kerbs' faces (as SideFace draws them above): each face's y and normal, a row at its
+      // foot and one at its top, the texels at the ground's x.
+      const std::array<std::pair<double, double>, 4> faces = {
+          {{y_near, 1.0}, {y_far, -1.0}, {y_near - pw, -1.0}, {y_far + pw, 1.0}}};
+      std::vector<float> rows(8 * static_cast<std::size_t>(nx));
+      for (std::size_t f = 0; f < faces.size(); ++f) {
+        const auto [y, normal_y] = faces[f];
+        gl_->kerb_faces[f] = static_cast<float>(y);
+        for (int level = 0; level < 2; ++level) {
+          const double z = level == 0 ? 0.0 : kh;
+          for (int i = 0; i < nx; ++i) {
+            rows[(2 * f + static_cast<std::size_t>(level)) * static_cast<std::size_t>(nx) +
+                 static_cast<std::size_t>(i)] =
+                static_cast<float>(lamp_light({gx0 + i * dx, y, z}, {0.0, normal_y, 0.0}));
+          }
+        }
+      }
+      gl.GenTextures(1, &gl_->kerb_lightmap_texture);
+      gl.BindTexture(GL_TEXTURE_2D, gl_->kerb_lightmap_texture);
+      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_R32F, nx, 8, 0, GL_RED, GL_FLOAT, rows.data());
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+      gl.BindTexture(GL_TEXTURE_2D, 0);
+    }
   }
 
   gl.GenVertexArrays(3, gl_->vao);
@@ -890,8 +938,11 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
   const std::vector<Vertex>& all = scene.vertices();
   for (std::size_t t = 0; t + 3 <= all.size(); t += 3) {
     const Vertex& v = all[t];
-    const int light =
-        gl_->use_lightmap && v.id == 0 && v.normal[2] > 0.999f ? kLightmap : kLampLoop;
+    int light = kLampLoop;
+    if (gl_->use_lightmap && v.id == 0 && v.normal[2] > 0.999f) light = kLightmap;
+    if (gl_->kerb_lightmap_texture != 0 && v.id == 0 && std::abs(v.normal[1]) > 0.999f) {
+      light = kKerbLightmap;
+    }
     const int surface = v.kind == kAsphalt ? kAsphaltSurface : kTextured;
     std::vector<Vertex>& group = groups[static_cast<std::size_t>(surface * kLights + light)];
     group.insert(group.end(), all.begin() + static_cast<std::ptrdiff_t>(t),
@@ -1009,6 +1060,7 @@ Renderer::~Renderer() {
   gl.DeleteFramebuffers(2, gl_->shadow_fbo);
   gl.DeleteTextures(2, gl_->shadow_texture);
   gl.DeleteTextures(1, &gl_->lightmap_texture);
+  gl.DeleteTextures(1, &gl_->kerb_lightmap_texture);
   gl.DeleteProgram(gl_->depth_program);
 }
 
@@ -1156,6 +1208,10 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.ActiveTexture(GL_TEXTURE2);
     gl.BindTexture(GL_TEXTURE_2D_ARRAY, g.lightmap_texture);
   }
+  if (g.kerb_lightmap_texture != 0) {
+    gl.ActiveTexture(GL_TEXTURE3);
+    gl.BindTexture(GL_TEXTURE_2D, g.kerb_lightmap_texture);
+  }
   if (g.cache_enabled) {
     gl.ActiveTexture(GL_TEXTURE4);
     gl.BindTexture(GL_TEXTURE_2D, g.cache_texture);
@@ -1205,6 +1261,9 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     if (light != kLampLoop) {
       gl.Uniform4f(p.lightmap, g.lightmap[0], g.lightmap[1], g.lightmap[2], g.lightmap[3]);
       gl.Uniform2f(p.lightmap_half, g.lightmap_half[0], g.lightmap_half[1]);
+    }
+    if (light == kKerbLightmap) {
+      gl.Uniform4fv(p.kerb_faces, 1, g.kerb_faces.data());
     }
     gl.BindVertexArray(vao);
     gl.DrawArrays(GL_TRIANGLES, first, count);

@@ -674,6 +674,41 @@ TEST(RendererTest, TheHeadlightCacheMatchesTheLightComputedPerFragment) {
   }
 }
 
+// The street lamps' light baked on the ground and on the kerbs' faces against the same sum at
+// every fragment, from the road (the kerbs' faces towards it) and from the nearside verge (the
+// pavement's outer face).
+TEST(RendererTest, TheBakedStreetLampLightMatchesTheSumPerFragment) {
+  NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  const Scenario s = LitStreet(Headlights::kOff);
+  const Road& road = s.environment.road;
+  const double verge_y =
+      -0.5 * road.lane_width_m - road.parking_width_m - road.pavement_width_m - 0.5;
+  Renderer baked(s, *context);
+  Renderer::Options per_fragment_options;
+  per_fragment_options.baked_street_lamps = false;
+  Renderer per_fragment(s, *context, per_fragment_options);
+  const Eigen::Isometry3d poses[] = {Pose(0.0, 0.0, 0.0), Pose(0.0, verge_y, 0.15)};
+  for (int k = 0; k < 2; ++k) {
+    const Frame a = baked.Render(poses[k], {});
+    const Frame b = per_fragment.Render(poses[k], {});
+    ASSERT_EQ(a.lux.size(), b.lux.size());
+    EXPECT_EQ(a.object, b.object) << "pose " << k;
+    double worst = 0.0;
+    double sum = 0.0;
+    int lit = 0;
+    for (std::size_t i = 0; i < a.lux.size(); ++i) {
+      if (!std::isfinite(b.depth_m[i])) continue;  // The sky.
+      const double d = std::abs(a.lux[i] - b.lux[i]) / (b.lux[i] + 1e-3);
+      worst = std::max(worst, d);
+      sum += d;
+      ++lit;
+    }
+    EXPECT_GT(lit, 10000) << "pose " << k;
+    EXPECT_LT(worst, 0.01) << "pose " << k;
+    EXPECT_LT(sum / lit, 1e-3) << "pose " << k;
+  }
+}
+
 TEST(RendererTest, HeadlightIntensityByDirection) {
   const double c = std::cos(kDeg);
   const double sn = std::sin(kDeg);
