@@ -662,8 +662,9 @@ struct SceneProgram {
 };
 
 struct Renderer::Gl {
-  // The scene programs by variant (surface, light, shadows), linked when first drawn with.
-  std::array<SceneProgram, kSurfaces * kLights * 2> programs{};
+  // The scene programs by variant (surface, light, shadows, headlight cache), linked when first
+  // drawn with.
+  std::array<SceneProgram, kSurfaces * kLights * 2 * 2> programs{};
   GLuint vao[3] = {0, 0, 0};  // Static scene, actors, the ground plane of the headlight cache.
   GLuint vbo[3] = {0, 0, 0};
   // The headlights' light on the ground plane per pixel (Options::ground_headlight_cache): a
@@ -700,10 +701,12 @@ struct Renderer::Gl {
   Mesh actors;
 
   // The scene program of a variant, linked on first use (the beam and the markings are the
-  // scenario's, the same for every variant).
+  // scenario's, the same for every variant; whether the pavement reads the headlight cache
+  // follows the camera's height, so it can change between frames).
   const SceneProgram& Program(const GlFunctions& gl, const Variant& variant) {
     SceneProgram& p = programs[static_cast<std::size_t>(
-        (variant.surface * kLights + variant.light) * 2 + (variant.shadows ? 1 : 0))];
+        ((variant.surface * kLights + variant.light) * 2 + (variant.shadows ? 1 : 0)) * 2 +
+        (variant.headlight_cache ? 1 : 0))];
     if (p.id != 0) return p;
     p.id = Link(gl, kVertexShader, FragmentSource(variant), "shader program");
     auto at = [&](const char* name) { return gl.GetUniformLocation(p.id, name); };
