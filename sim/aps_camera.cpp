@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "core/check.hpp"
@@ -109,10 +110,15 @@ void ApsCamera::AddSample(int64_t t_ns, std::span<const float> lux) {
   NOCTUA_THROW_UNLESS(!started_ || t_ns >= last_t_ns_,
                       "aps: sample times must not decrease: t = " << t_ns << " ns follows t = "
                                                                   << last_t_ns_ << " ns");
-  for (std::size_t i = 0; i < lux.size(); ++i) {
-    NOCTUA_THROW_UNLESS(std::isfinite(lux[i]) && lux[i] >= 0.0f,
-                        "aps: the illuminance must be finite and >= 0 lux: pixel "
-                            << i << " of the sample at t = " << t_ns << " ns is " << lux[i]);
+  // One pass without branches (NaN and +inf fail the range compare), the pixel found on failure.
+  bool in_range = true;
+  for (const float e : lux) in_range &= e >= 0.0f && e <= std::numeric_limits<float>::max();
+  if (!in_range) {
+    for (std::size_t i = 0; i < lux.size(); ++i) {
+      NOCTUA_THROW_UNLESS(std::isfinite(lux[i]) && lux[i] >= 0.0f,
+                          "aps: the illuminance must be finite and >= 0 lux: pixel "
+                              << i << " of the sample at t = " << t_ns << " ns is " << lux[i]);
+    }
   }
   ++counters_.samples;
   if (!started_) {

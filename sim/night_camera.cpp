@@ -207,22 +207,23 @@ double ImageFlowBound::Max(const Eigen::Isometry3d& camera_pose, const CameraMot
   const Eigen::Matrix3d to_optical = camera_pose.linear().transpose();
   const Eigen::Vector3d w = to_optical * motion.angular;
   const Eigen::Vector3d still = -(to_optical * motion.linear);
-  std::vector<Eigen::Vector3d> v_actor(actor_velocity.size());
-  for (std::size_t i = 0; i < v_actor.size(); ++i) v_actor[i] = to_optical * actor_velocity[i];
+  // Row 0: the still scene's velocity relative to the camera; row 1 + i: actor i's.
+  lin_.resize(actor_velocity.size() + 1);
+  lin_[0] = still;
+  for (std::size_t i = 0; i < actor_velocity.size(); ++i) {
+    lin_[i + 1] = still + to_optical * actor_velocity[i];
+  }
+  const auto actors = static_cast<uint32_t>(actor_velocity.size());
   double max_flow2 = 0.0;
   for (const Ray& r : rays_) {
     // The point p = z q on the ray q = (x, y, 1), z its optical depth, moves at v = lin - w x p
     // relative to the camera (lin: minus the camera's own velocity, plus an actor's on its
     // pixels); its pinhole image (x, y) moves at dx = (v_x - x v_z) / z = (lin_x - x lin_z) / z -
-    // (c_x - x c_z), likewise dy, with c = w x q. At infinity the first term vanishes.
-    const double depth = frame.depth_m[r.index];
-    double inv_z = 0.0;
-    Eigen::Vector3d lin = still;
-    if (std::isfinite(depth)) {
-      inv_z = r.norm / depth;
-      const uint32_t id = frame.object[r.index];
-      if (id >= 1 && id <= v_actor.size()) lin += v_actor[id - 1];
-    }
+    // (c_x - x c_z), likewise dy, with c = w x q. At infinity (depth +inf, no object) the first
+    // term vanishes.
+    const double inv_z = r.norm / static_cast<double>(frame.depth_m[r.index]);
+    const uint32_t id = frame.object[r.index];
+    const Eigen::Vector3d& lin = lin_[id <= actors ? id : 0];
     const double c_x = w.y() - w.z() * r.y;
     const double c_y = w.z() * r.x - w.x();
     const double c_z = w.x() * r.y - w.y() * r.x;

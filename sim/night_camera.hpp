@@ -99,6 +99,8 @@ class ImageFlowBound {
   int height_ = 0;
   double focal_px_ = 0.0;
   std::vector<Ray> rays_;
+  /// Max's scratch, velocities by object id (so one object's Max is not for concurrent calls).
+  mutable std::vector<Eigen::Vector3d> lin_;
 };
 
 /// ImageFlowBound(camera, stride).Max(camera_pose, motion, frame, actor_velocity).

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -394,6 +395,14 @@ TEST(ApsCameraTest, BadSamplesThrow) {
   }
   image[5] = std::nanf("");
   EXPECT_THROW(camera.AddSample(2000, image), Error);
+  image[5] = 1.0f;
+  image[11] = std::numeric_limits<float>::infinity();
+  try {
+    camera.AddSample(2000, image);
+    ADD_FAILURE() << "infinite illuminance accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pixel 11"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(ApsCamera(Resolution{0, 3}, TestParams(), 1), Error);
 }
 
