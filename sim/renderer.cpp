@@ -30,6 +30,9 @@ constexpr double kVergeWidthM = 30.0;
 constexpr double kRoadStartX = -50.0;
 constexpr double kSegmentM = 1000.0;      // Long surfaces are cut into pieces of this length.
 constexpr double kLightmapTexelM = 0.25;  // Street-lamp light on the ground, baked at this pitch.
+constexpr std::size_t kPostLevels = 32;   // And on the lamp posts' sides, at this many heights.
+// A lamp lights only points more than this below it (the shader's LANTERN_LEVEL_M).
+constexpr double kLanternLevelM = 1e-3;
 // Headlight shadow maps: a perspective view from each lamp along the body's x, 120 x 60 deg.
 constexpr int kShadowWidth = 512;  // 0.23 deg a texel.
 constexpr int kShadowHeight = 256;
@@ -212,6 +215,10 @@ uniform vec2 u_lightmap_half;
 // top, the texels along x as the ground's; u_kerb_faces holds each face's y.
 uniform sampler2D u_kerb_lightmap;
 uniform vec4 u_kerb_faces;
+// The same on the lamp posts' sides: row 4 j + k for face k (+x, -x, +y, -y) of post j, columns
+// at heights 0 .. u_posts.x, u_posts.y of them; u_posts.z rows.
+uniform sampler2D u_post_lightmap;
+uniform vec3 u_posts;
 // Per pixel, each headlight's light on the ground plane z = 0 (r, g) and on the plane at the
 // kerb's height (b, a) seen there, before its shadow.
 uniform sampler2D u_headlight_cache;
@@ -364,10 +371,20 @@ void main() {
   vec2 st = vec2((v_position.x - u_lightmap.x) * u_lightmap.z + u_lightmap_half.x,
                  (2.0 * face + 0.5 + clamp(v_position.z / u_kerb_height, 0.0, 1.0)) * 0.125);
   e += texture(u_kerb_lightmap, st).r;
+#elif LIGHTMAP == 3
+  // A lamp post's side: the baked light, linear in height (the posts' tops and feet get none:
+  // the lamps are level with the tops).
+  float side = n.x > 0.5 ? 0.0 : (n.x < -0.5 ? 1.0 : (n.y > 0.5 ? 2.0 : 3.0));
+  float row = 4.0 * float(v_id - POST_ID_BASE) + side;
+  vec2 st = vec2((0.5 + clamp(v_position.z / u_posts.x, 0.0, 1.0) * (u_posts.y - 1.0)) / u_posts.y,
+                 (row + 0.5) / u_posts.z);
+  e += abs(n.z) > 0.5 ? 0.0 : texture(u_post_lightmap, st).r;
 #else
   for (int i = 0; i < u_lamp_count; ++i) {
     vec3 l = u_lamps[i].xyz - v_position;
-    if (l.z <= 0.0) continue;  // Nothing above the lantern's horizontal.
+    // Nothing above the lantern's horizontal, nor level with it (a post's top, where the
+    // lantern sits: there the sum would divide rounding noise by the lantern's tiny distance).
+    if (l.z <= LANTERN_LEVEL_M) continue;
     float d2 = max(dot(l, l), 1e-2);
     e += u_lamps[i].w * max(dot(n, l), 0.0) * inversesqrt(d2) / d2;
   }
@@ -396,7 +413,8 @@ void main() {
 // is the only one that costs nothing.
 struct Variant {
   int surface = 0;  // How the albedo is found: kTextured or kAsphaltSurface.
-  int light = 0;    // Street lamps: kLampLoop (summed per fragment), kLightmap or kKerbLightmap.
+  int light = 0;    // Street lamps: kLampLoop (summed per fragment), kLightmap, kKerbLightmap or
+                    // kPostLightmap (baked).
   bool shadows = false;
   int beam = 0;  // 0 off, 1 low, 2 high.
   bool markings = false;
@@ -412,8 +430,9 @@ constexpr int kAsphaltSurface = 1;
 constexpr int kLampLoop = 0;
 constexpr int kLightmap = 1;      // The ground (object id 0, facing up).
 constexpr int kKerbLightmap = 2;  // The kerbs' faces (object id 0, facing across the road).
+constexpr int kPostLightmap = 3;  // The lamp posts (their object ids).
 constexpr int kSurfaces = 2;
-constexpr int kLights = 3;
+constexpr int kLights = 4;
 
 std::string FragmentSource(const Variant& variant) {
   std::string s = "#version 450 core\n";
@@ -432,6 +451,8 @@ std::string FragmentSource(const Variant& variant) {
     s += "\n";
   };
   s += "#define MAX_LAMPS " + std::to_string(kMaxLamps) + "\n";
+  s += "#define POST_ID_BASE " + std::to_string(kLampPostIdBase) + "u\n";
+  define("LANTERN_LEVEL_M", kLanternLevelM);
   define("EDGE_W", kMarkingEdgeWidthM);
   define("LANE_W", kMarkingLaneWidthM);
   define("DASH", kDashM);
@@ -492,6 +513,23 @@ GLuint Compile(const GlFunctions& gl, GLenum kind, const std::string& source) {
 }
 
 /// Compiles and links a program from vertex and fragment sources; `what` names it in errors.
+// A single-channel float texture of width x height texels (row-major), filtered bilinearly and
+// clamped at its edges.
+GLuint LinearTexture(const GlFunctions& gl, int width, int height,
+                     const std::vector<float>& texels) {
+  GLuint texture = 0;
+  gl.GenTextures(1, &texture);
+  gl.BindTexture(GL_TEXTURE_2D, texture);
+  gl.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  gl.TexImage2D(GL_TEXTURE_2D, 0, GL_R32F, width, height, 0, GL_RED, GL_FLOAT, texels.data());
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  gl.BindTexture(GL_TEXTURE_2D, 0);
+  return texture;
+}
+
 GLuint Link(const GlFunctions& gl, const std::string& vertex, const std::string& fragment,
             const char* what) {
   const GLuint vs = Compile(gl, GL_VERTEX_SHADER, vertex);
@@ -658,7 +696,7 @@ struct SceneProgram {
   GLuint id = 0;
   GLint view = -1, projection = -1, camera = -1, ambient = -1, lamp_count = -1, lamps = -1,
         headlights = -1, world_to_body = -1, road = -1, lanes = -1, light = -1, lightmap = -1,
-        lightmap_half = -1, kerb_height = -1, kerb_faces = -1;
+        lightmap_half = -1, kerb_height = -1, kerb_faces = -1, posts = -1;
 };
 
 struct Renderer::Gl {
@@ -692,6 +730,8 @@ struct Renderer::Gl {
   GLuint lightmap_texture = 0;  // Street lamps on the ground: layers at road level, kerb height.
   GLuint kerb_lightmap_texture = 0;  // And on the kerbs' faces (0 without kerbs).
   std::array<float, 4> kerb_faces{};
+  GLuint post_lightmap_texture = 0;  // And on the lamp posts' sides (0 without posts).
+  std::array<float, 3> post_map{};   // Top height, height levels, rows.
   bool use_lightmap = false;
   float lightmap[4] = {0, 0, 0, 0};
   float lightmap_half[2] = {0, 0};
@@ -725,14 +765,16 @@ struct Renderer::Gl {
     p.lightmap = at("u_lightmap");
     p.lightmap_half = at("u_lightmap_half");
     p.kerb_faces = at("u_kerb_faces");
+    p.posts = at("u_posts");
     // Texture units: the shadow maps on 0 and 1, the ground light on 2, the kerbs' on 3, the
-    // headlight cache on 4.
+    // headlight cache on 4, the posts' on 5.
     gl.UseProgram(p.id);
     gl.Uniform1i(at("u_shadow0"), 0);
     gl.Uniform1i(at("u_shadow1"), 1);
     gl.Uniform1i(at("u_lightmap_texture"), 2);
     gl.Uniform1i(at("u_kerb_lightmap"), 3);
     gl.Uniform1i(at("u_headlight_cache"), 4);
+    gl.Uniform1i(at("u_post_lightmap"), 5);
     return p;
   }
 };
@@ -840,7 +882,7 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
       double e = 0.0;
       for (const Eigen::Vector4d& lamp : gl_->lamps) {
         const Eigen::Vector3d l = lamp.head<3>() - p;
-        if (l.z() <= 0.0) continue;  // Nothing above the lantern's horizontal.
+        if (l.z() <= kLanternLevelM) continue;  // As the shader's sum.
         const double d2 = std::max(l.squaredNorm(), 1e-2);
         e += lamp.w() * std::max(n.dot(l), 0.0) / (d2 * std::sqrt(d2));
       }
@@ -904,14 +946,37 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
           }
         }
       }
-      gl.GenTextures(1, &gl_->kerb_lightmap_texture);
-      gl.BindTexture(GL_TEXTURE_2D, gl_->kerb_lightmap_texture);
-      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_R32F, nx, 8, 0, GL_RED, GL_FLOAT, rows.data());
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-      gl.BindTexture(GL_TEXTURE_2D, 0);
+      gl_->kerb_lightmap_texture = LinearTexture(gl, nx, 8, rows);
+    }
+    if (options_.draw_lamp_posts && !posts.empty() &&
+        4 * posts.size() <= static_cast<std::size_t>(max_size)) {
+      // The posts' sides (as Box draws them above), at kPostLevels heights from the foot to the
+      // tallest top, on each side's centre line (the sides' width is neglected: a post's own
+      // lantern, over its middle, lights none of its sides, and the others are a spacing away).
+      // The top level sits just below the lanterns, which light nothing level with them: the light
+      // steps to 0 there, and a level at the top would spread that step over a level's height.
+      double top = 0.0;
+      for (const LampPost& post : posts) top = std::max(top, post.height_m);
+      top = std::max(0.0, top - 2.0 * kLanternLevelM);
+      const std::array<Eigen::Vector3d, 4> normals = {
+          Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+          -Eigen::Vector3d::UnitY()};
+      std::vector<float> rows(4 * posts.size() * kPostLevels);
+      for (std::size_t j = 0; j < posts.size(); ++j) {
+        const LampPost& post = posts[j];
+        const double r = 0.5 * post.diameter_m;
+        for (std::size_t k = 0; k < normals.size(); ++k) {
+          for (std::size_t m = 0; m < kPostLevels; ++m) {
+            const double z = top * static_cast<double>(m) / (kPostLevels - 1);
+            const Eigen::Vector3d p = Eigen::Vector3d(post.x_m, post.y_m, z) + r * normals[k];
+            rows[(4 * j + k) * kPostLevels + m] = static_cast<float>(lamp_light(p, normals[k]));
+          }
+        }
+      }
+      gl_->post_lightmap_texture =
+          LinearTexture(gl, kPostLevels, static_cast<int>(4 * posts.size()), rows);
+      gl_->post_map = {static_cast<float>(top), static_cast<float>(kPostLevels),
+                       static_cast<float>(4 * posts.size())};
     }
   }
 
@@ -946,6 +1011,7 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     if (gl_->kerb_lightmap_texture != 0 && v.id == 0 && std::abs(v.normal[1]) > 0.999f) {
       light = kKerbLightmap;
     }
+    if (gl_->post_lightmap_texture != 0 && v.id >= kLampPostIdBase) light = kPostLightmap;
     const int surface = v.kind == kAsphalt ? kAsphaltSurface : kTextured;
     std::vector<Vertex>& group = groups[static_cast<std::size_t>(surface * kLights + light)];
     group.insert(group.end(), all.begin() + static_cast<std::ptrdiff_t>(t),
@@ -1064,6 +1130,7 @@ Renderer::~Renderer() {
   gl.DeleteTextures(2, gl_->shadow_texture);
   gl.DeleteTextures(1, &gl_->lightmap_texture);
   gl.DeleteTextures(1, &gl_->kerb_lightmap_texture);
+  gl.DeleteTextures(1, &gl_->post_lightmap_texture);
   gl.DeleteProgram(gl_->depth_program);
 }
 
@@ -1215,6 +1282,10 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.ActiveTexture(GL_TEXTURE3);
     gl.BindTexture(GL_TEXTURE_2D, g.kerb_lightmap_texture);
   }
+  if (g.post_lightmap_texture != 0) {
+    gl.ActiveTexture(GL_TEXTURE5);
+    gl.BindTexture(GL_TEXTURE_2D, g.post_lightmap_texture);
+  }
   if (g.cache_enabled) {
     gl.ActiveTexture(GL_TEXTURE4);
     gl.BindTexture(GL_TEXTURE_2D, g.cache_texture);
@@ -1265,9 +1336,8 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
       gl.Uniform4f(p.lightmap, g.lightmap[0], g.lightmap[1], g.lightmap[2], g.lightmap[3]);
       gl.Uniform2f(p.lightmap_half, g.lightmap_half[0], g.lightmap_half[1]);
     }
-    if (light == kKerbLightmap) {
-      gl.Uniform4fv(p.kerb_faces, 1, g.kerb_faces.data());
-    }
+    if (light == kKerbLightmap) gl.Uniform4fv(p.kerb_faces, 1, g.kerb_faces.data());
+    if (light == kPostLightmap) gl.Uniform3fv(p.posts, 1, g.post_map.data());
     gl.BindVertexArray(vao);
     gl.DrawArrays(GL_TRIANGLES, first, count);
   };

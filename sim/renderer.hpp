@@ -35,8 +35,8 @@
 /// window where an actor's shadow can fall (Options::shadow_window); the headlights' light on the
 /// road, the pavement and the verges is read per pixel from a cache of their light on the ground
 /// plane and on the kerb's plane, filled again only when the body's height or tilt moves
-/// (Options::ground_headlight_cache); the street lamps' light on the ground and the kerbs' faces
-/// is baked once (Options::baked_street_lamps).
+/// (Options::ground_headlight_cache); the street lamps' light on the ground, the kerbs' faces
+/// and the lamp posts is baked once (Options::baked_street_lamps).
 ///
 /// Channels (FloatTarget): luminance = E_equiv (lux); depth = the distance from the camera centre
 /// to the surface along the pixel's ray (metres, +infinity where nothing is hit); object id = 0
@@ -118,9 +118,9 @@ class Renderer {
     /// verges take it with street lamps on, whose light on them is baked, and with the camera
     /// above the kerb.)
     bool ground_headlight_cache = true;
-    /// The street lamps' light on the ground and on the kerbs' faces baked once into textures
-    /// (0.25 m texels, bilinear); false sums the lamps at every fragment there, as on every
-    /// other surface.
+    /// The street lamps' light on the ground, the kerbs' faces and the lamp posts' sides baked
+    /// once into textures (0.25 m texels along the road, bilinear; 32 heights up a post); false
+    /// sums the lamps at every fragment there, as on the actors.
     bool baked_street_lamps = true;
     double near_m = 0.1;  ///< Clip planes.
     double far_m = 1000.0;

@@ -674,9 +674,9 @@ TEST(RendererTest, TheHeadlightCacheMatchesTheLightComputedPerFragment) {
   }
 }
 
-// The street lamps' light baked on the ground and on the kerbs' faces against the same sum at
-// every fragment, from the road (the kerbs' faces towards it) and from the nearside verge (the
-// pavement's outer face).
+// The street lamps' light baked on the ground, the kerbs' faces and the lamp posts against the
+// same sum at every fragment, from the road (the kerbs' faces towards it, the posts' sides towards
+// the car) and from the nearside verge (the pavement's outer face).
 TEST(RendererTest, TheBakedStreetLampLightMatchesTheSumPerFragment) {
   NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
   const Scenario s = LitStreet(Headlights::kOff);
