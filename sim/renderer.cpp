@@ -645,6 +645,50 @@ WindowRect ShadowWindow(const Camera& camera, const Eigen::Isometry3d& camera_po
   return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
 }
 
+// The bounding box of two windows (either may be empty).
+WindowRect Union(const WindowRect& a, const WindowRect& b) {
+  if (a.width <= 0 || a.height <= 0) return b;
+  if (b.width <= 0 || b.height <= 0) return a;
+  const int x0 = std::min(a.x, b.x);
+  const int y0 = std::min(a.y, b.y);
+  const int x1 = std::max(a.x + a.width, b.x + b.width);
+  const int y1 = std::max(a.y + a.height, b.y + b.height);
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
+// The shadow-map texels the actors' boxes can cover from a headlight (light: world to its clip
+// space): their corners' window, a texel more each side; the whole map when a corner is not in
+// front of the near plane, empty when there are no actors.
+WindowRect ShadowMapRect(const Eigen::Matrix4f& light,
+                         std::span<const std::vector<BodyPart>> parts) {
+  const WindowRect whole{0, 0, kShadowWidth, kShadowHeight};
+  const Eigen::Matrix4d m = light.cast<double>();
+  double x0 = std::numeric_limits<double>::infinity();
+  double y0 = x0;
+  double x1 = -x0;
+  double y1 = -x0;
+  for (const std::vector<BodyPart>& actor : parts) {
+    for (const BodyPart& part : actor) {
+      for (const Eigen::Vector3d& corner : BoxCorners(part.pose, part.half_extents)) {
+        const Eigen::Vector4d c = m * corner.homogeneous();
+        if (!(c.w() > kShadowNearM)) return whole;
+        const double x = (0.5 * c.x() / c.w() + 0.5) * kShadowWidth;
+        const double y = (0.5 * c.y() / c.w() + 0.5) * kShadowHeight;
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+    }
+  }
+  if (!(x0 <= x1)) return {};
+  const int ix0 = static_cast<int>(std::clamp(std::floor(x0) - 1.0, 0.0, double{kShadowWidth}));
+  const int ix1 = static_cast<int>(std::clamp(std::ceil(x1) + 1.0, 0.0, double{kShadowWidth}));
+  const int iy0 = static_cast<int>(std::clamp(std::floor(y0) - 1.0, 0.0, double{kShadowHeight}));
+  const int iy1 = static_cast<int>(std::clamp(std::ceil(y1) + 1.0, 0.0, double{kShadowHeight}));
+  return {ix0, iy0, std::max(0, ix1 - ix0), std::max(0, iy1 - iy0)};
+}
+
 }  // namespace
 
 void Renderer::Options::Validate() const {
@@ -708,6 +752,10 @@ struct Renderer::Gl {
   // The headlights' light on the ground plane per pixel (Options::ground_headlight_cache): a
   // function of the body's height and tilt only, since the camera and the lamps ride on it.
   bool cache_enabled = false;
+  // Per shadow map, the texels the last frame's actors may have written (the whole map until it
+  // was first cleared): a frame clears these and its own actors' texels only.
+  std::array<WindowRect, 2> shadow_written = {WindowRect{0, 0, kShadowWidth, kShadowHeight},
+                                              WindowRect{0, 0, kShadowWidth, kShadowHeight}};
   bool cache_valid = false;
   double cache_height = 0.0;
   Eigen::Vector3d cache_up = Eigen::Vector3d::Zero();  // The world's up in the body frame.
@@ -1264,8 +1312,18 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
       std::copy(light.data(), light.data() + 16, light_uniform + 16 * h);
       const Eigen::Matrix4f identity = Eigen::Matrix4f::Identity();
       gl.BindFramebuffer(GL_FRAMEBUFFER, g.shadow_fbo[h]);
-      gl.ClearDepthf(1.0f);
-      gl.Clear(GL_DEPTH_BUFFER_BIT);
+      // Cleared where the last frame's actors were and where this frame's will be (the rest of
+      // the map still holds the clear value).
+      const WindowRect drawn = ShadowMapRect(light, parts);
+      const WindowRect clear = Union(g.shadow_written[h], drawn);
+      if (clear.width > 0 && clear.height > 0) {
+        gl.Enable(GL_SCISSOR_TEST);
+        gl.Scissor(clear.x, clear.y, clear.width, clear.height);
+        gl.ClearDepthf(1.0f);
+        gl.Clear(GL_DEPTH_BUFFER_BIT);
+        gl.Disable(GL_SCISSOR_TEST);
+      }
+      g.shadow_written[h] = drawn;
       gl.UniformMatrix4fv(g.d_view, 1, GL_FALSE, identity.data());
       gl.UniformMatrix4fv(g.d_projection, 1, GL_FALSE, light.data());
       gl.DrawArrays(GL_TRIANGLES, 0, g.actor_count);
