@@ -512,7 +512,6 @@ GLuint Compile(const GlFunctions& gl, GLenum kind, const std::string& source) {
   return shader;
 }
 
-/// Compiles and links a program from vertex and fragment sources; `what` names it in errors.
 // A single-channel float texture of width x height texels (row-major), filtered bilinearly and
 // clamped at its edges.
 GLuint LinearTexture(const GlFunctions& gl, int width, int height,
@@ -530,6 +529,7 @@ GLuint LinearTexture(const GlFunctions& gl, int width, int height,
   return texture;
 }
 
+/// Compiles and links a program from vertex and fragment sources; `what` names it in errors.
 GLuint Link(const GlFunctions& gl, const std::string& vertex, const std::string& fragment,
             const char* what) {
   const GLuint vs = Compile(gl, GL_VERTEX_SHADER, vertex);
