@@ -485,54 +485,35 @@ TEST(RendererTest, LowBeamBelowAndAboveTheCutOff) {
   for (float value : dark.lux) ASSERT_EQ(value, 0.0f);
 }
 
+// A dark street lit by the low beam alone (and 0.1 lux of ambient), with one white box actor.
+Scenario BoxUnderTheLowBeam() {
+  Scenario s = Dark();
+  s.environment.ambient_lux = 0.1;
+  s.ego.headlights = Headlights::kLowBeam;
+  Actor box;
+  box.id = "box";
+  box.kind = ActorKind::kBox;
+  box.albedo = 1.0;
+  s.actors.push_back(box);
+  return s;
+}
+
+// The box as a body part: 0.4 m high, 0.2 m deep, 3 m wide, standing at (x, y).
+BodyPart LowBox(double x, double y) {
+  BodyPart part;
+  part.pose.translation() = Eigen::Vector3d(x, y, 0.2);
+  part.half_extents = Eigen::Vector3d(0.1, 1.5, 0.2);
+  return part;
+}
+
 // A low white box (0.4 m high, 0.2 m deep, 3 m wide) across the lane 10 m ahead under the low
 // beam: the lamps (0.65 m high, 2.18 m ahead of the body centre) see over its top to the ground
 // from 2.18 + 7.92 * 0.65 / 0.25 = 22.8 m on, so the road from 10.1 to 22.8 m is in its shadow;
 // the camera (1.3 m high, 1.8 m ahead) sees the road from 1.8 + 8.3 * 1.3 / 0.9 = 13.8 m on.
-// Each frame clears only the shadow-map texels the actors covered in the frame before and cover
-// now: a box that moved (between frames of one renderer) leaves no shadow where it was, and the
-// second frame is the one a new renderer draws.
-TEST(RendererTest, AMovedBoxLeavesNoShadowBehind) {
-  NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
-  Scenario s = Dark();
-  s.environment.ambient_lux = 0.1;
-  s.ego.headlights = Headlights::kLowBeam;
-  Actor box;
-  box.id = "box";
-  box.kind = ActorKind::kBox;
-  box.albedo = 1.0;
-  s.actors.push_back(box);
-  BodyPart here;
-  here.pose.translation() = Eigen::Vector3d(10.0, 0.0, 0.2);
-  here.half_extents = Eigen::Vector3d(0.1, 1.5, 0.2);
-  BodyPart there = here;
-  there.pose.translation() = Eigen::Vector3d(12.0, 1.0, 0.2);
-  const std::vector<std::vector<BodyPart>> before = {{here}};
-  const std::vector<std::vector<BodyPart>> after = {{there}};
-  const Eigen::Isometry3d ego = Pose(0.0, 0.0, 0.0);
-  Renderer moving(s, *context, WhiteGround());
-  const std::vector<float> first = moving.Render(ego, before).lux;
-  const std::vector<float> second = moving.Render(ego, after).lux;
-  Renderer fresh(s, *context, WhiteGround());
-  const std::vector<float> expected = fresh.Render(ego, after).lux;
-  EXPECT_NE(first, second);
-  EXPECT_EQ(second, expected);
-}
-
 TEST(RendererTest, ABoxShadowsTheHeadlights) {
   NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
-  Scenario s = Dark();
-  s.environment.ambient_lux = 0.1;
-  s.ego.headlights = Headlights::kLowBeam;
-  Actor box;
-  box.id = "box";
-  box.kind = ActorKind::kBox;
-  box.albedo = 1.0;
-  s.actors.push_back(box);
-  BodyPart part;
-  part.pose.translation() = Eigen::Vector3d(10.0, 0.0, 0.2);
-  part.half_extents = Eigen::Vector3d(0.1, 1.5, 0.2);
-  const std::vector<std::vector<BodyPart>> parts = {{part}};
+  const Scenario s = BoxUnderTheLowBeam();
+  const std::vector<std::vector<BodyPart>> parts = {{LowBox(10.0, 0.0)}};
   const Eigen::Isometry3d ego = Pose(0.0, 0.0, 0.0);
   const double front = 0.5 * s.ego.length_m;
   const Eigen::Vector3d lamps[2] = {{front, 0.6, 0.65}, {front, -0.6, 0.65}};
@@ -567,6 +548,24 @@ TEST(RendererTest, ABoxShadowsTheHeadlights) {
     EXPECT_GT(shadowed, 100);
     EXPECT_GT(lit, 20);
   }
+}
+
+// Each frame clears only the shadow-map texels the actors covered in the frame before and cover
+// now: a box that moved (between frames of one renderer) leaves no shadow where it was, and the
+// second frame is the one a new renderer draws.
+TEST(RendererTest, AMovedBoxLeavesNoShadowBehind) {
+  NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  const Scenario s = BoxUnderTheLowBeam();
+  const std::vector<std::vector<BodyPart>> before = {{LowBox(10.0, 0.0)}};
+  const std::vector<std::vector<BodyPart>> after = {{LowBox(12.0, 1.0)}};
+  const Eigen::Isometry3d ego = Pose(0.0, 0.0, 0.0);
+  Renderer moving(s, *context, WhiteGround());
+  const std::vector<float> first = moving.Render(ego, before).lux;
+  const std::vector<float> second = moving.Render(ego, after).lux;
+  Renderer fresh(s, *context, WhiteGround());
+  const std::vector<float> expected = fresh.Render(ego, after).lux;
+  EXPECT_NE(first, second);
+  EXPECT_EQ(second, expected);
 }
 
 // The shadow lookups restricted to the window where an actor's shadow can fall change no pixel:
