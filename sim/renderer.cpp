@@ -422,7 +422,8 @@ struct Variant {
                                  // (horizontal ground at road level or the kerb's height only).
   bool cache_pass = false;       // The program that fills that cache.
 };
-// Street-lamp light of a variant: summed per fragment, or one layer of the baked ground light.
+// Street-lamp light of a variant: summed per fragment, or read from what was baked for the ground
+// (a layer by height), the kerbs' faces or the lamp posts' sides.
 // Albedo of a variant: the vertex's times its texture of the vertex's amplitude (pavement, kerbs;
 // plain surfaces at amplitude 0), or the road's asphalt texture and lane markings.
 constexpr int kTextured = 0;
@@ -922,8 +923,9 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     }
   }
 
-  // The street lamps' light on the ground, baked once: the same sum the shader makes for any
-  // other surface, at every texel of the ground's extent, at road level and at the kerb's height.
+  // The street lamps' light baked once, the same sum the shader makes for any other surface: on
+  // the ground at every texel of its extent, at road level and at the kerb's height; then on the
+  // kerbs' faces and the lamp posts' sides.
   if (options_.baked_street_lamps && !gl_->lamps.empty()) {
     // The lamps' illuminance on a surface at p of normal n (lux).
     auto lamp_light = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& n) {
