@@ -255,6 +255,7 @@ NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const Sen
     aps_.emplace(emulator_.resolution(), config_.aps, DeriveSeed(seed, "camera/aps"));
   }
   truth_period_ns_ = std::max<int64_t>(1, std::llround(kNsPerS / config_.ground_truth_hz));
+  step_ns_ = std::max<int64_t>(1, std::llround(scenario.sim.step_s * kNsPerS));
   ids_.resize(emulator_.resolution().pixels());
   actor_velocity_.resize(scenario.actors.size(), Eigen::Vector3d::Zero());
 }
@@ -262,7 +263,12 @@ NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const Sen
 bool NightCamera::Observe(const World& world, bool last) {
   const int64_t t_ns = std::llround(world.time_s() * kNsPerS);
   if (last_sample_ns_ >= 0 && t_ns <= last_sample_ns_) return false;
-  if (!last && last_sample_ns_ >= 0 && t_ns + kTimeToleranceNs < next_sample_ns_) return false;
+  if (!last && last_sample_ns_ >= 0) {
+    // Not before the shortest interval; then at the last step that is not after the due time:
+    // this one, unless the next step still is not.
+    if (t_ns + kTimeToleranceNs < earliest_sample_ns_) return false;
+    if (t_ns + step_ns_ <= next_sample_ns_ + kTimeToleranceNs) return false;
+  }
   Sample(world, t_ns);
   return true;
 }
@@ -308,10 +314,14 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
   const double by_flow =
       flow > 0.0 ? s.max_flow_px / flow : std::numeric_limits<double>::infinity();
   double by_log = std::numeric_limits<double>::infinity();
-  if (last_sample_ns_ >= 0 && emulator_.last_smooth_change() > 0.0) {
+  if (last_sample_ns_ >= 0) {
     const double threshold = std::min(config_.events.threshold_on, config_.events.threshold_off);
-    const double last_dt = static_cast<double>(t_ns - last_sample_ns_) / kNsPerS;
-    by_log = s.threshold_fraction * threshold * last_dt / emulator_.last_smooth_change();
+    const double change = emulator_.last_smooth_change();
+    if (change > s.threshold_fraction * threshold) ++counters_.samples_over_fraction;
+    if (change > 0.0) {
+      const double last_dt = static_cast<double>(t_ns - last_sample_ns_) / kNsPerS;
+      by_log = s.threshold_fraction * threshold * last_dt / change;
+    }
   }
   const double wanted = std::min(by_flow, by_log);
   const double interval = std::clamp(wanted, 1.0 / s.max_rate_hz, 1.0 / s.min_rate_hz);
@@ -322,6 +332,8 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
   }
   const int64_t interval_ns = std::max<int64_t>(1, std::llround(interval * kNsPerS));
   next_sample_ns_ = std::min(t_ns + interval_ns, next_truth_ns_);
+  earliest_sample_ns_ =
+      std::min<int64_t>(t_ns + std::llround(kNsPerS / s.max_rate_hz), next_truth_ns_);
   if (last_sample_ns_ >= 0) {
     const double dt = static_cast<double>(t_ns - last_sample_ns_) / kNsPerS;
     counters_.min_interval_s = counters_.samples == 1 ? dt : std::min(counters_.min_interval_s, dt);

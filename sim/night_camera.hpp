@@ -3,9 +3,11 @@
 /// conventional (APS) frame camera, fed from the world at adaptively chosen times.
 ///
 /// Sampling. NightCamera::Observe is called with the world after every physics step; it renders
-/// at the first physics step at or after a sample's due time, so sample times fall on the steps
-/// and, but for the ground-truth times and the run's last state (which always get a sample), the
-/// rate never exceeds max_rate_hz (nor 1 / step_s). After each sample the next one is due after
+/// at the last physics step that is not after a sample's due time (but not sooner than
+/// 1 / max_rate_hz after the last sample, nor sooner than the next step), so sample times fall on
+/// the steps, no interval is longer than the bounds below ask, and, but for the ground-truth
+/// times and the run's last state (which always get a sample), the rate never exceeds
+/// max_rate_hz (nor 1 / step_s). After each sample the next one is due after
 ///   min(threshold_fraction * threshold * dt / smooth_change, max_flow_px / max_flow),
 /// clamped to [1 / max_rate_hz, 1 / min_rate_hz], and never later than the next ground-truth
 /// time (a multiple of 1 / ground_truth_hz). smooth_change is the emulator's largest change of
@@ -134,6 +136,11 @@ struct NightCameraCounters {
   uint64_t samples_at_max_rate = 0;  ///< Intervals the max_rate_hz bound cut short.
   uint64_t samples_by_flow = 0;      ///< Intervals the motion bound chose.
   uint64_t samples_by_log = 0;       ///< Intervals the log-change bound chose.
+  /// Intervals over which some pixel's input log intensity changed by more than
+  /// threshold_fraction of a threshold (but less than a whole one: EventEmulator::
+  /// last_smooth_change): the prediction from the interval before fell short, or max_rate_hz
+  /// (or the physics step) allowed no shorter interval.
+  uint64_t samples_over_fraction = 0;
   double min_interval_s = 0.0;
   double max_interval_s = 0.0;
   double render_s = 0.0;   ///< Wall time in the renderer.
@@ -177,7 +184,9 @@ class NightCamera {
   Renderer renderer_;
   EventEmulator emulator_;
   std::optional<ApsCamera> aps_;
-  int64_t next_sample_ns_ = 0;
+  int64_t next_sample_ns_ = 0;      ///< Due time of the next sample.
+  int64_t earliest_sample_ns_ = 0;  ///< The last sample's time plus 1 / max_rate_hz.
+  int64_t step_ns_ = 1;             ///< The physics step.
   int64_t next_truth_ns_ = 0;
   int64_t truth_period_ns_ = 0;
   int64_t last_sample_ns_ = -1;

@@ -259,6 +259,49 @@ TEST_F(NightCameraTest, AStillSceneIsSampledAtTheSlowestRateAndGivesNoIdealEvent
   EXPECT_GT(ped.visible_pixels, 50);
 }
 
+TEST_F(NightCameraTest, AnIntervalBetweenStepsIsCutToTheStepBeforeItsEnd) {
+  // Nothing moves, so every interval is 1 / min_rate_hz = 2.5 ms, which falls between two 1 ms
+  // physics steps: the sample comes at the step before (2 ms), never after (3 ms) the time the
+  // bound gives. Ground truth every 100 ms falls on that 2 ms grid.
+  const Scenario s = StandingPedestrian(
+      0.0,
+      "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 10, "
+      "min_rate_hz: 400}}\n");
+  const SensorConfig config = ResolveSensor(s);
+  ASSERT_DOUBLE_EQ(s.sim.step_s, 0.001);
+  NightCamera camera(s, *context_, config, 1);
+  World world(s);
+  camera.Observe(world);
+  for (int i = 0; i < 500; ++i) {
+    world.Step();
+    camera.Observe(world, i == 499);
+  }
+  EXPECT_EQ(camera.counters().samples, 251u);
+  EXPECT_NEAR(camera.counters().min_interval_s, 0.002, 1e-9);
+  EXPECT_NEAR(camera.counters().max_interval_s, 0.002, 1e-9);
+  EXPECT_EQ(camera.counters().samples_over_fraction, 0u);
+}
+
+TEST_F(NightCameraTest, TheRateStaysBelowTheMaximumWhenTheDueTimeFallsBetweenSteps) {
+  // min_rate_hz = max_rate_hz = 400 Hz: due every 2.5 ms, but no sooner than 2.5 ms after the
+  // last sample either, so the step after (3 ms) it is: the maximum rate is never exceeded.
+  const Scenario s = StandingPedestrian(
+      0.0,
+      "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 10, "
+      "min_rate_hz: 400, max_rate_hz: 400}}\n");
+  NightCamera camera(s, *context_, ResolveSensor(s), 1);
+  World world(s);
+  camera.Observe(world);
+  for (int i = 0; i < 99; ++i) {
+    world.Step();
+    camera.Observe(world);
+  }
+  // 0, 3, ..., 99 ms: 34 samples (the ground truth at 100 ms comes after).
+  EXPECT_EQ(camera.counters().samples, 34u);
+  EXPECT_NEAR(camera.counters().min_interval_s, 0.003, 1e-9);
+  EXPECT_NEAR(camera.counters().max_interval_s, 0.003, 1e-9);
+}
+
 TEST_F(NightCameraTest, AMovingCarSamplesFasterAndItsEventsAreReproducible) {
   const Scenario s = StandingPedestrian(
       50.0, "sensor: {aps: {enabled: false}, sampling: {ground_truth_hz: 10}}\n");
