@@ -302,6 +302,31 @@ TEST_F(NightCameraTest, TheRateStaysBelowTheMaximumWhenTheDueTimeFallsBetweenSte
   EXPECT_NEAR(camera.counters().max_interval_s, 0.003, 1e-9);
 }
 
+TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
+  // At 50 km/h with a hundredth of a threshold (0.0025 log units) allowed per interval, the road's
+  // texture changes by more than that in every 1 ms interval: the 1 kHz cap holds the rate and
+  // nearly every interval is over the fraction; with the default half threshold only some are.
+  auto run = [&](const std::string& sampling) {
+    const Scenario s = StandingPedestrian(
+        50.0, "sensor: {aps: {enabled: false}, sampling: {ground_truth_hz: 10" + sampling + "}}\n");
+    NightCamera camera(s, *context_, ResolveSensor(s), 1);
+    World world(s);
+    camera.Observe(world);
+    for (int i = 0; i < 100; ++i) {
+      world.Step();
+      camera.Observe(world);
+    }
+    return camera.counters();
+  };
+  const NightCameraCounters tight = run(", threshold_fraction: 0.01");
+  EXPECT_GE(tight.samples, 95u);
+  EXPECT_GE(tight.samples_over_fraction, 90u);
+  EXPECT_GE(tight.samples_at_max_rate, 90u);
+  const NightCameraCounters loose = run("");
+  EXPECT_LT(loose.samples_over_fraction, tight.samples_over_fraction);
+  EXPECT_LT(loose.samples, tight.samples);
+}
+
 TEST_F(NightCameraTest, AMovingCarSamplesFasterAndItsEventsAreReproducible) {
   const Scenario s = StandingPedestrian(
       50.0, "sensor: {aps: {enabled: false}, sampling: {ground_truth_hz: 10}}\n");
