@@ -256,6 +256,7 @@ NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const Sen
   }
   truth_period_ns_ = std::max<int64_t>(1, std::llround(kNsPerS / config_.ground_truth_hz));
   step_ns_ = std::max<int64_t>(1, std::llround(scenario.sim.step_s * kNsPerS));
+  ids_.resize(emulator_.resolution().pixels());
   actor_velocity_.resize(scenario.actors.size(), Eigen::Vector3d::Zero());
 }
 
@@ -277,12 +278,13 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
   const Frame& frame = renderer_.Render(world);
   counters_.render_s += SecondsSince(start);
 
-  // The ids as the emulator takes them, without a copy: int32_t may alias uint32_t, and an id
-  // read through it is its value modulo 2^32, as the conversion gives.
-  const std::span<const int32_t> ids(reinterpret_cast<const int32_t*>(frame.object.data()),
-                                     frame.object.size());
   start = SteadyClock::now();
-  emulator_.Process(IlluminanceSample{t_ns, frame.lux, ids}, events_, &labels_);
+  std::transform(frame.object.begin(), frame.object.end(), ids_.begin(),
+                 [](uint32_t id) { return static_cast<int32_t>(id); });
+  const double other_a = SecondsSince(start);
+
+  start = SteadyClock::now();
+  emulator_.Process(IlluminanceSample{t_ns, frame.lux, ids_}, events_, &labels_);
   counters_.emulate_s += SecondsSince(start);
 
   if (aps_) {
@@ -339,7 +341,7 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
   }
   last_sample_ns_ = t_ns;
   ++counters_.samples;
-  counters_.other_s += SecondsSince(start);
+  counters_.other_s += other_a + SecondsSince(start);
 }
 
 GroundTruthRow NightCamera::Truth(const World& world, int64_t t_ns) const {

@@ -190,6 +190,7 @@ class NightCamera {
   int64_t next_truth_ns_ = 0;
   int64_t truth_period_ns_ = 0;
   int64_t last_sample_ns_ = -1;
+  std::vector<int32_t> ids_;
   std::vector<Eigen::Vector3d> actor_velocity_;
   ImageFlowBound flow_bound_;
   std::vector<Event> events_;
