@@ -263,9 +263,10 @@ NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const Sen
 bool NightCamera::Observe(const World& world, bool last) {
   const int64_t t_ns = std::llround(world.time_s() * kNsPerS);
   if (last_sample_ns_ >= 0 && t_ns <= last_sample_ns_) return false;
-  if (!last && last_sample_ns_ >= 0) {
-    // Not before the shortest interval; then at the last step that is not after the due time:
-    // this one, unless the next step still is not.
+  // A ground-truth time takes the first step at or after it. Otherwise not before the shortest
+  // interval, and then at the last step that is not after the bounds' due time: this one,
+  // unless the next step still is not.
+  if (!last && last_sample_ns_ >= 0 && t_ns + kTimeToleranceNs < next_truth_ns_) {
     if (t_ns + kTimeToleranceNs < earliest_sample_ns_) return false;
     if (t_ns + step_ns_ <= next_sample_ns_ + kTimeToleranceNs) return false;
   }
@@ -331,9 +332,8 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
     ++(by_flow <= by_log ? counters_.samples_by_flow : counters_.samples_by_log);
   }
   const int64_t interval_ns = std::max<int64_t>(1, std::llround(interval * kNsPerS));
-  next_sample_ns_ = std::min(t_ns + interval_ns, next_truth_ns_);
-  earliest_sample_ns_ =
-      std::min<int64_t>(t_ns + std::llround(kNsPerS / s.max_rate_hz), next_truth_ns_);
+  next_sample_ns_ = t_ns + interval_ns;
+  earliest_sample_ns_ = t_ns + std::llround(kNsPerS / s.max_rate_hz);
   if (last_sample_ns_ >= 0) {
     const double dt = static_cast<double>(t_ns - last_sample_ns_) / kNsPerS;
     counters_.min_interval_s = counters_.samples == 1 ? dt : std::min(counters_.min_interval_s, dt);

@@ -2,22 +2,22 @@
 /// The ego's night camera along a run: the renderer, the DAVIS-240 event emulator and the
 /// conventional (APS) frame camera, fed from the world at adaptively chosen times.
 ///
-/// Sampling. NightCamera::Observe is called with the world after every physics step; it renders
-/// at the last physics step that is not after a sample's due time (but not sooner than
-/// 1 / max_rate_hz after the last sample, nor sooner than the next step), so sample times fall on
-/// the steps, no interval is longer than the bounds below ask, and, but for the ground-truth
-/// times and the run's last state (which always get a sample), the rate never exceeds
-/// max_rate_hz (nor 1 / step_s). After each sample the next one is due after
+/// Sampling. NightCamera::Observe is called with the world after every physics step. Each
+/// ground-truth time (a multiple of 1 / ground_truth_hz) gets a sample at the first step at or
+/// after it; otherwise the camera renders at the last step that is not after the bounds' due time
+/// below, but no sooner than 1 / max_rate_hz after the last sample and no sooner than the next
+/// step. So sample times fall on the steps; no interval is longer than the bounds ask, except
+/// where one step, or 1 / max_rate_hz rounded up to whole steps, is longer; and, but for the
+/// ground-truth times and the run's last state (which always get a sample), the rate never
+/// exceeds max_rate_hz (nor 1 / step_s). After each sample the next one is due after
 ///   min(threshold_fraction * threshold * dt / smooth_change, max_flow_px / max_flow),
-/// clamped to [1 / max_rate_hz, 1 / min_rate_hz], and never later than the next ground-truth
-/// time (a multiple of 1 / ground_truth_hz). smooth_change is the emulator's largest change of
-/// the input log intensity over the last interval dt among the pixels that changed by less than a
-/// threshold (EventEmulator::last_smooth_change): the log criterion of the sensor model. A moving
-/// edge makes its pixels jump by its whole contrast whatever the interval; those jumps are bounded
-/// instead by the motion: max_flow is the largest image speed (pixels per second) of any visible
-/// point, computed from the depth buffer (through the pinhole model: a lens's distortion is left
-/// out of this bound), the camera's motion (the ego's velocity and yaw rate;
-/// its pitch and heave while braking are left out) and each actor's velocity (three times the
+/// clamped to [1 / max_rate_hz, 1 / min_rate_hz]. smooth_change is the emulator's largest change
+/// of the input log intensity over the last interval dt among the pixels that changed by less
+/// than a threshold (EventEmulator::last_smooth_change): the log criterion of the sensor model. A
+/// moving edge makes its pixels jump by its whole contrast whatever the interval; those jumps are
+/// bounded instead by the motion: max_flow is the largest image speed (pixels per second) of any
+/// visible point (ImageFlowBound: from the depth buffer, through the lens's distortion), the
+/// camera's whole rigid-body motion (CameraMotionOf) and each actor's velocity (three times the
 /// body's for a pedestrian, whose feet swing ahead of it), so that no image point moves more than
 /// max_flow_px between samples.
 ///
@@ -138,8 +138,9 @@ struct NightCameraCounters {
   uint64_t samples_by_log = 0;       ///< Intervals the log-change bound chose.
   /// Intervals over which some pixel's input log intensity changed by more than
   /// threshold_fraction of a threshold (but less than a whole one: EventEmulator::
-  /// last_smooth_change): the prediction from the interval before fell short, or max_rate_hz
-  /// (or the physics step) allowed no shorter interval.
+  /// last_smooth_change): the first interval (which nothing predicted), or the change of the
+  /// interval before under-predicted it, or max_rate_hz or the physics step allowed no shorter
+  /// interval.
   uint64_t samples_over_fraction = 0;
   double min_interval_s = 0.0;
   double max_interval_s = 0.0;

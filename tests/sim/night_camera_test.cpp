@@ -302,6 +302,31 @@ TEST_F(NightCameraTest, TheRateStaysBelowTheMaximumWhenTheDueTimeFallsBetweenSte
   EXPECT_NEAR(camera.counters().max_interval_s, 0.003, 1e-9);
 }
 
+TEST_F(NightCameraTest, AGroundTruthTimeBetweenStepsGetsOneSampleAtTheStepAfterIt) {
+  // Ground truth at 300 Hz: every 3.333 ms, between the 1 ms steps. Nothing moves, so the bounds
+  // ask for a sample only every 20 ms: each ground-truth time gets one sample, at the first step
+  // at or after it (0, 4, 7, 10, 14, ... ms), and no other.
+  const Scenario s = StandingPedestrian(
+      0.0, "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 300}}\n");
+  NightCamera camera(s, *context_, ResolveSensor(s), 1);
+  World world(s);
+  camera.Observe(world);
+  for (int i = 0; i < 99; ++i) {
+    world.Step();
+    camera.Observe(world);
+  }
+  std::vector<GroundTruthRow> truth;
+  camera.TakeGroundTruth(truth);
+  ASSERT_EQ(truth.size(), 30u);  // k / 300 s for k = 0 .. 29 (29 / 300 s = 96.7 ms)
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const auto due_us = static_cast<int64_t>(std::ceil(static_cast<double>(k) * 1e6 / 300.0));
+    EXPECT_EQ(truth[k].t_us, (due_us + 999) / 1000 * 1000) << "row " << k;
+  }
+  EXPECT_EQ(camera.counters().samples, 30u);
+  EXPECT_NEAR(camera.counters().min_interval_s, 0.003, 1e-9);
+  EXPECT_NEAR(camera.counters().max_interval_s, 0.004, 1e-9);
+}
+
 TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
   // At 50 km/h with a hundredth of a threshold (0.0025 log units) allowed per interval, the road's
   // texture changes by more than that in every 1 ms interval: the 1 kHz cap holds the rate and
@@ -323,6 +348,8 @@ TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
   EXPECT_GE(tight.samples_over_fraction, 90u);
   EXPECT_GE(tight.samples_at_max_rate, 90u);
   const NightCameraCounters loose = run("");
+  EXPECT_LT(static_cast<double>(loose.samples_over_fraction),
+            0.8 * static_cast<double>(loose.samples));
   EXPECT_LT(loose.samples_over_fraction, tight.samples_over_fraction);
   EXPECT_LT(loose.samples, tight.samples);
 }
