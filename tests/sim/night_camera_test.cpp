@@ -223,17 +223,23 @@ Scenario StandingPedestrian(double speed_kph, const std::string& sensor) {
                   sensor);
 }
 
+// Shows camera the world at time 0 and after each of `steps` physics steps, the last as the run's
+// final state when final_state.
+void Drive(NightCamera& camera, World& world, int steps, bool final_state = false) {
+  camera.Observe(world);
+  for (int i = 0; i < steps; ++i) {
+    world.Step();
+    camera.Observe(world, final_state && i == steps - 1);
+  }
+}
+
 TEST_F(NightCameraTest, AStillSceneIsSampledAtTheSlowestRateAndGivesNoIdealEvents) {
   const Scenario s = StandingPedestrian(
       0.0, "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 10}}\n");
   const SensorConfig config = ResolveSensor(s);
   NightCamera camera(s, *context_, config, 1);
   World world(s);
-  camera.Observe(world);
-  for (int i = 0; i < 500; ++i) {
-    world.Step();
-    camera.Observe(world, i == 499);
-  }
+  Drive(camera, world, 500, true);
   camera.Finish();
   std::vector<Event> events;
   std::vector<EventLabel> labels;
@@ -271,11 +277,7 @@ TEST_F(NightCameraTest, AnIntervalBetweenStepsIsCutToTheStepBeforeItsEnd) {
   ASSERT_DOUBLE_EQ(s.sim.step_s, 0.001);
   NightCamera camera(s, *context_, config, 1);
   World world(s);
-  camera.Observe(world);
-  for (int i = 0; i < 500; ++i) {
-    world.Step();
-    camera.Observe(world, i == 499);
-  }
+  Drive(camera, world, 500, true);
   EXPECT_EQ(camera.counters().samples, 251u);
   EXPECT_NEAR(camera.counters().min_interval_s, 0.002, 1e-9);
   EXPECT_NEAR(camera.counters().max_interval_s, 0.002, 1e-9);
@@ -291,11 +293,7 @@ TEST_F(NightCameraTest, TheRateStaysBelowTheMaximumWhenTheDueTimeFallsBetweenSte
       "min_rate_hz: 400, max_rate_hz: 400}}\n");
   NightCamera camera(s, *context_, ResolveSensor(s), 1);
   World world(s);
-  camera.Observe(world);
-  for (int i = 0; i < 99; ++i) {
-    world.Step();
-    camera.Observe(world);
-  }
+  Drive(camera, world, 99);
   // 0, 3, ..., 99 ms: 34 samples (the ground truth at 100 ms comes after).
   EXPECT_EQ(camera.counters().samples, 34u);
   EXPECT_NEAR(camera.counters().min_interval_s, 0.003, 1e-9);
@@ -310,11 +308,7 @@ TEST_F(NightCameraTest, AGroundTruthTimeBetweenStepsGetsOneSampleAtTheStepAfterI
       0.0, "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 300}}\n");
   NightCamera camera(s, *context_, ResolveSensor(s), 1);
   World world(s);
-  camera.Observe(world);
-  for (int i = 0; i < 99; ++i) {
-    world.Step();
-    camera.Observe(world);
-  }
+  Drive(camera, world, 99);
   std::vector<GroundTruthRow> truth;
   camera.TakeGroundTruth(truth);
   ASSERT_EQ(truth.size(), 30u);  // k / 300 s for k = 0 .. 29 (29 / 300 s = 96.7 ms)
@@ -336,11 +330,7 @@ TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
         50.0, "sensor: {aps: {enabled: false}, sampling: {ground_truth_hz: 10" + sampling + "}}\n");
     NightCamera camera(s, *context_, ResolveSensor(s), 1);
     World world(s);
-    camera.Observe(world);
-    for (int i = 0; i < 100; ++i) {
-      world.Step();
-      camera.Observe(world);
-    }
+    Drive(camera, world, 100);
     return camera.counters();
   };
   const NightCameraCounters tight = run(", threshold_fraction: 0.01");
@@ -361,11 +351,7 @@ TEST_F(NightCameraTest, AMovingCarSamplesFasterAndItsEventsAreReproducible) {
   auto run = [&](uint64_t seed, NightCameraCounters* counters) {
     NightCamera camera(s, *context_, config, seed);
     World world(s);
-    camera.Observe(world);
-    for (int i = 0; i < 200; ++i) {
-      world.Step();
-      camera.Observe(world);
-    }
+    Drive(camera, world, 200);
     camera.Finish();
     std::vector<Event> events;
     std::vector<EventLabel> labels;
