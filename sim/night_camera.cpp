@@ -255,28 +255,51 @@ NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const Sen
     aps_.emplace(emulator_.resolution(), config_.aps, DeriveSeed(seed, "camera/aps"));
   }
   truth_period_ns_ = std::max<int64_t>(1, std::llround(kNsPerS / config_.ground_truth_hz));
-  step_ns_ = std::max<int64_t>(1, std::llround(scenario.sim.step_s * kNsPerS));
   ids_.resize(emulator_.resolution().pixels());
   actor_velocity_.resize(scenario.actors.size(), Eigen::Vector3d::Zero());
 }
 
 bool NightCamera::Observe(const World& world, bool last) {
   const int64_t t_ns = std::llround(world.time_s() * kNsPerS);
-  if (last_sample_ns_ >= 0 && t_ns <= last_sample_ns_) return false;
-  // A ground-truth time takes the first step at or after it. Otherwise not before the shortest
-  // interval, and then at the last step that is not after the bounds' due time: this one,
-  // unless the next step still is not.
-  if (!last && last_sample_ns_ >= 0 && t_ns + kTimeToleranceNs < next_truth_ns_) {
-    if (t_ns + kTimeToleranceNs < earliest_sample_ns_) return false;
-    if (t_ns + step_ns_ <= next_sample_ns_ + kTimeToleranceNs) return false;
+  bool sampled = false;
+  if (last_sample_ns_ < 0) {
+    Sample(world.ego(), world.actors(), t_ns);
+    sampled = true;
+  } else if (t_ns > last_sample_ns_) {
+    // The samples due before this step, each at its own time, in the world as it was between
+    // the step before and this one.
+    while (next_sample_ns_ + kTimeToleranceNs < t_ns) {
+      const double span = static_cast<double>(t_ns - previous_.t_ns);
+      const double f =
+          span > 0.0
+              ? std::clamp(static_cast<double>(next_sample_ns_ - previous_.t_ns) / span, 0.0, 1.0)
+              : 1.0;
+      const EgoState ego = Interpolate(previous_.ego, world.ego(), f);
+      between_.resize(world.actors().size());
+      for (std::size_t i = 0; i < between_.size(); ++i) {
+        between_[i] = Interpolate(previous_.actors[i], world.actors()[i], f);
+      }
+      Sample(ego, between_, next_sample_ns_);
+      sampled = true;
+    }
+    if (last || t_ns + kTimeToleranceNs >= next_sample_ns_) {
+      Sample(world.ego(), world.actors(), t_ns);
+      sampled = true;
+    }
   }
-  Sample(world, t_ns);
-  return true;
+  previous_.t_ns = t_ns;
+  previous_.ego = world.ego();
+  previous_.actors.assign(world.actors().begin(), world.actors().end());
+  return sampled;
 }
 
-void NightCamera::Sample(const World& world, int64_t t_ns) {
+void NightCamera::Sample(const EgoState& ego, std::span<const ActorState> actors, int64_t t_ns) {
   auto start = SteadyClock::now();
-  const Frame& frame = renderer_.Render(world);
+  parts_.resize(actors.size());
+  for (std::size_t i = 0; i < actors.size(); ++i) {
+    parts_[i] = ActorParts(scenario_.actors[i], actors[i]);
+  }
+  const Frame& frame = renderer_.Render(ego.pose, parts_);
   counters_.render_s += SecondsSince(start);
 
   start = SteadyClock::now();
@@ -296,22 +319,22 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
 
   start = SteadyClock::now();
   if (t_ns + kTimeToleranceNs >= next_truth_ns_) {
-    truth_.push_back(Truth(world, t_ns));
+    truth_.push_back(Truth(ego, actors, t_ns));
     next_truth_ns_ = ((t_ns + kTimeToleranceNs) / truth_period_ns_ + 1) * truth_period_ns_;
   }
 
   // The next sample.
   const AdaptiveSampling& s = config_.sampling;
   for (std::size_t i = 0; i < actor_velocity_.size(); ++i) {
-    const ActorState& a = world.actors()[i];
+    const ActorState& a = actors[i];
     // A walking pedestrian's limbs swing: a foot moves up to about twice the body's speed
     // ahead of it, so the bound takes three times the body's velocity.
     const double gait = scenario_.actors[i].kind == ActorKind::kPedestrian ? kGaitFactor : 1.0;
     actor_velocity_[i] = gait * Eigen::Vector3d(a.vx_mps, a.vy_mps, 0.0);
   }
   const Camera& camera = renderer_.camera();
-  const double flow = flow_bound_.Max(camera.WorldPose(world.ego().pose),
-                                      CameraMotionOf(camera, world.ego()), frame, actor_velocity_);
+  const double flow = flow_bound_.Max(camera.WorldPose(ego.pose), CameraMotionOf(camera, ego),
+                                      frame, actor_velocity_);
   const double by_flow =
       flow > 0.0 ? s.max_flow_px / flow : std::numeric_limits<double>::infinity();
   double by_log = std::numeric_limits<double>::infinity();
@@ -332,8 +355,14 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
     ++(by_flow <= by_log ? counters_.samples_by_flow : counters_.samples_by_log);
   }
   const int64_t interval_ns = std::max<int64_t>(1, std::llround(interval * kNsPerS));
-  next_sample_ns_ = t_ns + interval_ns;
-  earliest_sample_ns_ = t_ns + std::llround(kNsPerS / s.max_rate_hz);
+  // Never later than the next ground-truth time (which gets a sample). A sample due less than
+  // 1 / max_rate_hz before that time comes earlier instead of just before it: 1 / max_rate_hz
+  // before it, or half-way there when that is sooner than 1 / max_rate_hz from now.
+  const int64_t shortest_ns = std::llround(kNsPerS / s.max_rate_hz);
+  next_sample_ns_ = std::min(t_ns + interval_ns, next_truth_ns_);
+  if (next_sample_ns_ < next_truth_ns_ && next_truth_ns_ - next_sample_ns_ < shortest_ns) {
+    next_sample_ns_ = std::max(next_truth_ns_ - shortest_ns, t_ns + (next_truth_ns_ - t_ns) / 2);
+  }
   if (last_sample_ns_ >= 0) {
     const double dt = static_cast<double>(t_ns - last_sample_ns_) / kNsPerS;
     counters_.min_interval_s = counters_.samples == 1 ? dt : std::min(counters_.min_interval_s, dt);
@@ -344,12 +373,13 @@ void NightCamera::Sample(const World& world, int64_t t_ns) {
   counters_.other_s += other_a + SecondsSince(start);
 }
 
-GroundTruthRow NightCamera::Truth(const World& world, int64_t t_ns) const {
+GroundTruthRow NightCamera::Truth(const EgoState& ego, std::span<const ActorState> actors,
+                                  int64_t t_ns) const {
   GroundTruthRow row;
   row.t_us = t_ns / 1000;
-  row.ego = world.ego();
+  row.ego = ego;
   const Camera& camera = renderer_.camera();
-  row.camera_pose = camera.WorldPose(world.ego().pose);
+  row.camera_pose = camera.WorldPose(ego.pose);
   const Frame& frame = renderer_.frame();
   const std::size_t n = scenario_.actors.size();
   std::vector<std::array<int, 4>> seen(n, {frame.width, frame.height, 0, 0});
@@ -371,14 +401,14 @@ GroundTruthRow NightCamera::Truth(const World& world, int64_t t_ns) const {
     ActorTruth t;
     t.index = a;
     t.object_id = static_cast<uint32_t>(a + 1);
-    t.state = world.actors()[a];
+    t.state = actors[a];
     double u0 = std::numeric_limits<double>::infinity();
     double v0 = u0;
     double u1 = -u0;
     double v1 = -u0;
-    for (const BodyPart& part : world.Parts(a)) {
+    for (const BodyPart& part : parts_[a]) {
       for (const Eigen::Vector3d& corner : BoxCorners(part.pose, part.half_extents)) {
-        const auto uv = camera.Project(world.ego().pose, corner);
+        const auto uv = camera.Project(ego.pose, corner);
         if (!uv) continue;
         u0 = std::min(u0, uv->x());
         v0 = std::min(v0, uv->y());

@@ -2,16 +2,18 @@
 /// The ego's night camera along a run: the renderer, the DAVIS-240 event emulator and the
 /// conventional (APS) frame camera, fed from the world at adaptively chosen times.
 ///
-/// Sampling. NightCamera::Observe is called with the world after every physics step. Each
-/// ground-truth time (a multiple of 1 / ground_truth_hz) gets a sample at the first step at or
-/// after it; otherwise the camera renders at the last step that is not after the bounds' due time
-/// below, but no sooner than 1 / max_rate_hz after the last sample and no sooner than the next
-/// step. So sample times fall on the steps; no interval is longer than the bounds ask, except
-/// where one step, or 1 / max_rate_hz rounded up to whole steps, is longer; and, but for the
-/// ground-truth times and the run's last state (which always get a sample), the rate never
-/// exceeds max_rate_hz (nor 1 / step_s). After each sample the next one is due after
+/// Sampling. NightCamera::Observe is called with the world after every physics step. A sample
+/// comes at its due time: one due between two steps is rendered in the world as interpolated
+/// between the states of the step before and of this one (Interpolate: the ego's pose and the
+/// actors' positions and gait; a due time within 1 us of a step takes the step). Every
+/// ground-truth time (a multiple of 1 / ground_truth_hz) is a due time, and so is the run's last
+/// state, so that the events cover the whole run. After each sample the next one is due after
 ///   min(threshold_fraction * threshold * dt / smooth_change, max_flow_px / max_flow),
-/// clamped to [1 / max_rate_hz, 1 / min_rate_hz]. smooth_change is the emulator's largest change
+/// clamped to [1 / max_rate_hz, 1 / min_rate_hz], and never later than the next ground-truth
+/// time; one that would fall less than 1 / max_rate_hz before that time comes earlier, at
+/// 1 / max_rate_hz before it or half-way there, whichever is later. So no interval is longer than
+/// the bounds ask, and none is shorter than 1 / max_rate_hz but the one or two before a
+/// ground-truth time (at least half that). smooth_change is the emulator's largest change
 /// of the input log intensity over the last interval dt among the pixels that changed by less
 /// than a threshold (EventEmulator::last_smooth_change): the log criterion of the sensor model. A
 /// moving edge makes its pixels jump by its whole contrast whatever the interval; those jumps are
@@ -138,9 +140,8 @@ struct NightCameraCounters {
   uint64_t samples_by_log = 0;       ///< Intervals the log-change bound chose.
   /// Intervals over which some pixel's input log intensity changed by more than
   /// threshold_fraction of a threshold (but less than a whole one: EventEmulator::
-  /// last_smooth_change): the first interval (which nothing predicted), or the change of the
-  /// interval before under-predicted it, or max_rate_hz or the physics step allowed no shorter
-  /// interval.
+  /// last_smooth_change): the first interval (which nothing predicted), one whose change the
+  /// interval before under-predicted, or one that max_rate_hz kept from being shorter.
   uint64_t samples_over_fraction = 0;
   double min_interval_s = 0.0;
   double max_interval_s = 0.0;
@@ -177,17 +178,27 @@ class NightCamera {
   [[nodiscard]] const NightCameraCounters& counters() const { return counters_; }
 
  private:
-  void Sample(const World& world, int64_t t_ns);
-  GroundTruthRow Truth(const World& world, int64_t t_ns) const;
+  /// Renders, emulates, takes the ground truth when due and schedules the next sample, at t_ns
+  /// with the ego and the actors in the given states.
+  void Sample(const EgoState& ego, std::span<const ActorState> actors, int64_t t_ns);
+  /// The ground-truth row of the sample just rendered (its frame and parts_).
+  GroundTruthRow Truth(const EgoState& ego, std::span<const ActorState> actors, int64_t t_ns) const;
 
   Scenario scenario_;
   SensorConfig config_;
   Renderer renderer_;
   EventEmulator emulator_;
   std::optional<ApsCamera> aps_;
-  int64_t next_sample_ns_ = 0;      ///< Due time of the next sample.
-  int64_t earliest_sample_ns_ = 0;  ///< The last sample's time plus 1 / max_rate_hz.
-  int64_t step_ns_ = 1;             ///< The physics step.
+  int64_t next_sample_ns_ = 0;  ///< Due time of the next sample.
+  /// The world's state at the last Observe, to interpolate samples due before the next step.
+  struct StepState {
+    int64_t t_ns = 0;
+    EgoState ego;
+    std::vector<ActorState> actors;
+  };
+  StepState previous_;
+  std::vector<ActorState> between_;           ///< The actors' states at a sample between steps.
+  std::vector<std::vector<BodyPart>> parts_;  ///< The actors' parts at the sample.
   int64_t next_truth_ns_ = 0;
   int64_t truth_period_ns_ = 0;
   int64_t last_sample_ns_ = -1;

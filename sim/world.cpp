@@ -877,8 +877,51 @@ std::vector<BodyPart> World::Parts(std::size_t index) const {
   NOCTUA_THROW_UNLESS(index < impl_->actors.size(), "World::Parts: actor index "
                                                         << index << " out of range (expected < "
                                                         << impl_->actors.size() << ")");
-  const Actor& actor = impl_->scenario.actors[index];
-  const ActorState& s = impl_->actor_states[index];
+  return ActorParts(impl_->scenario.actors[index], impl_->actor_states[index]);
+}
+
+namespace {
+
+double Lerp(double a, double b, double f) { return a + f * (b - a); }
+
+/// a + f times the shorter turn from a to b (rad).
+double LerpAngle(double a, double b, double f) { return a + f * std::remainder(b - a, 2.0 * kPi); }
+
+}  // namespace
+
+ActorState Interpolate(const ActorState& a, const ActorState& b, double f) {
+  ActorState s;
+  s.x_m = Lerp(a.x_m, b.x_m, f);
+  s.y_m = Lerp(a.y_m, b.y_m, f);
+  s.yaw_rad = LerpAngle(a.yaw_rad, b.yaw_rad, f);
+  s.vx_mps = Lerp(a.vx_mps, b.vx_mps, f);
+  s.vy_mps = Lerp(a.vy_mps, b.vy_mps, f);
+  s.moving = f < 0.5 ? a.moving : b.moving;
+  s.gait_phase_rad = Lerp(a.gait_phase_rad, b.gait_phase_rad, f);
+  return s;
+}
+
+EgoState Interpolate(const EgoState& a, const EgoState& b, double f) {
+  EgoState s = b;
+  s.x_m = Lerp(a.x_m, b.x_m, f);
+  s.y_m = Lerp(a.y_m, b.y_m, f);
+  s.z_m = Lerp(a.z_m, b.z_m, f);
+  s.yaw_rad = LerpAngle(a.yaw_rad, b.yaw_rad, f);
+  s.vx_mps = Lerp(a.vx_mps, b.vx_mps, f);
+  s.vy_mps = Lerp(a.vy_mps, b.vy_mps, f);
+  s.vz_mps = Lerp(a.vz_mps, b.vz_mps, f);
+  s.speed_mps = Lerp(a.speed_mps, b.speed_mps, f);
+  s.angular_velocity_rps =
+      a.angular_velocity_rps + f * (b.angular_velocity_rps - a.angular_velocity_rps);
+  const Eigen::Quaterniond qa(a.pose.linear());
+  const Eigen::Quaterniond qb(b.pose.linear());
+  s.pose = Eigen::Isometry3d::Identity();
+  s.pose.linear() = qa.slerp(f, qb).toRotationMatrix();
+  s.pose.translation() = a.pose.translation() + f * (b.pose.translation() - a.pose.translation());
+  return s;
+}
+
+std::vector<BodyPart> ActorParts(const Actor& actor, const ActorState& s) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.translation() = Eigen::Vector3d(s.x_m, s.y_m, 0.0);
   pose.linear() = Eigen::AngleAxisd(s.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();

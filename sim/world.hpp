@@ -105,6 +105,18 @@ struct Contact {
   double ego_y_m = 0.0;
 };
 
+/// The parts of `actor` in `state` (World::Parts for an actor's state at any time).
+[[nodiscard]] std::vector<BodyPart> ActorParts(const Actor& actor, const ActorState& state);
+
+/// The state a fraction f (0..1) of the way from a to b, for a time between two steps: positions,
+/// velocities and the gait phase linear, the heading along the shorter turn; `moving` from the
+/// nearer of the two.
+[[nodiscard]] ActorState Interpolate(const ActorState& a, const ActorState& b, double f);
+/// The same for the ego: the pose's translation linear and its rotation spherical (slerp), the
+/// velocities linear, the heading along the shorter turn; the actuation (accel, steer, brake,
+/// throttle) from b, which applied over the step.
+[[nodiscard]] EgoState Interpolate(const EgoState& a, const EgoState& b, double f);
+
 class World {
  public:
   explicit World(const Scenario& scenario);

@@ -265,10 +265,10 @@ TEST_F(NightCameraTest, AStillSceneIsSampledAtTheSlowestRateAndGivesNoIdealEvent
   EXPECT_GT(ped.visible_pixels, 50);
 }
 
-TEST_F(NightCameraTest, AnIntervalBetweenStepsIsCutToTheStepBeforeItsEnd) {
+TEST_F(NightCameraTest, AnIntervalBetweenStepsEndsAtItsDueTime) {
   // Nothing moves, so every interval is 1 / min_rate_hz = 2.5 ms, which falls between two 1 ms
-  // physics steps: the sample comes at the step before (2 ms), never after (3 ms) the time the
-  // bound gives. Ground truth every 100 ms falls on that 2 ms grid.
+  // physics steps: the sample comes at 2.5 ms, from the world between the steps at 2 and 3 ms,
+  // not at either step. Ground truth every 100 ms falls on that grid.
   const Scenario s = StandingPedestrian(
       0.0,
       "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 10, "
@@ -278,32 +278,35 @@ TEST_F(NightCameraTest, AnIntervalBetweenStepsIsCutToTheStepBeforeItsEnd) {
   NightCamera camera(s, *context_, config, 1);
   World world(s);
   Drive(camera, world, 500, true);
-  EXPECT_EQ(camera.counters().samples, 251u);
-  EXPECT_NEAR(camera.counters().min_interval_s, 0.002, 1e-9);
-  EXPECT_NEAR(camera.counters().max_interval_s, 0.002, 1e-9);
+  EXPECT_EQ(camera.counters().samples, 201u);
+  EXPECT_NEAR(camera.counters().min_interval_s, 0.0025, 1e-9);
+  EXPECT_NEAR(camera.counters().max_interval_s, 0.0025, 1e-9);
   EXPECT_EQ(camera.counters().samples_over_fraction, 0u);
+  std::vector<Event> events;
+  std::vector<EventLabel> labels;
+  camera.Finish();
+  camera.TakeEvents(events, labels);
+  EXPECT_TRUE(events.empty());
 }
 
-TEST_F(NightCameraTest, TheRateStaysBelowTheMaximumWhenTheDueTimeFallsBetweenSteps) {
-  // min_rate_hz = max_rate_hz = 400 Hz: due every 2.5 ms, but no sooner than 2.5 ms after the
-  // last sample either, so the step after (3 ms) it is: the maximum rate is never exceeded.
+TEST_F(NightCameraTest, AMaximumRateAboveTheStepRateSamplesBetweenSteps) {
+  // min_rate_hz = max_rate_hz = 4 kHz on a 1 ms step: four samples a step, 0.25 ms apart.
   const Scenario s = StandingPedestrian(
       0.0,
       "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 10, "
-      "min_rate_hz: 400, max_rate_hz: 400}}\n");
+      "min_rate_hz: 4000, max_rate_hz: 4000}}\n");
   NightCamera camera(s, *context_, ResolveSensor(s), 1);
   World world(s);
-  Drive(camera, world, 99);
-  // 0, 3, ..., 99 ms: 34 samples (the ground truth at 100 ms comes after).
-  EXPECT_EQ(camera.counters().samples, 34u);
-  EXPECT_NEAR(camera.counters().min_interval_s, 0.003, 1e-9);
-  EXPECT_NEAR(camera.counters().max_interval_s, 0.003, 1e-9);
+  Drive(camera, world, 10);
+  EXPECT_EQ(camera.counters().samples, 41u);  // 0, 0.25, ..., 10 ms
+  EXPECT_NEAR(camera.counters().min_interval_s, 0.00025, 1e-9);
+  EXPECT_NEAR(camera.counters().max_interval_s, 0.00025, 1e-9);
 }
 
-TEST_F(NightCameraTest, AGroundTruthTimeBetweenStepsGetsOneSampleAtTheStepAfterIt) {
-  // Ground truth at 300 Hz: every 3.333 ms, between the 1 ms steps. Nothing moves, so the bounds
-  // ask for a sample only every 20 ms: each ground-truth time gets one sample, at the first step
-  // at or after it (0, 4, 7, 10, 14, ... ms), and no other.
+TEST_F(NightCameraTest, AGroundTruthTimeBetweenStepsGetsASampleAtItsOwnTime) {
+  // Ground truth at 300 Hz: every 3.333 ms (3,333,333 ns), between the 1 ms steps. Nothing moves,
+  // so the bounds ask for a sample only every 20 ms: each ground-truth time gets one sample, at
+  // that time, and no other.
   const Scenario s = StandingPedestrian(
       0.0, "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 300}}\n");
   NightCamera camera(s, *context_, ResolveSensor(s), 1);
@@ -311,14 +314,16 @@ TEST_F(NightCameraTest, AGroundTruthTimeBetweenStepsGetsOneSampleAtTheStepAfterI
   Drive(camera, world, 99);
   std::vector<GroundTruthRow> truth;
   camera.TakeGroundTruth(truth);
-  ASSERT_EQ(truth.size(), 30u);  // k / 300 s for k = 0 .. 29 (29 / 300 s = 96.7 ms)
+  ASSERT_EQ(truth.size(), 30u);  // k * 3,333,333 ns for k = 0 .. 29 (96.7 ms)
   for (std::size_t k = 0; k < truth.size(); ++k) {
-    const auto due_us = static_cast<int64_t>(std::ceil(static_cast<double>(k) * 1e6 / 300.0));
-    EXPECT_EQ(truth[k].t_us, (due_us + 999) / 1000 * 1000) << "row " << k;
+    int64_t due_ns = static_cast<int64_t>(k) * 3'333'333;
+    // A time within the 1 us tolerance of a step (every third, 1 ns short of it) takes the step.
+    if (due_ns % 1'000'000 > 999'000) due_ns += 1'000'000 - due_ns % 1'000'000;
+    EXPECT_EQ(truth[k].t_us, due_ns / 1000) << "row " << k;
   }
   EXPECT_EQ(camera.counters().samples, 30u);
-  EXPECT_NEAR(camera.counters().min_interval_s, 0.003, 1e-9);
-  EXPECT_NEAR(camera.counters().max_interval_s, 0.004, 1e-9);
+  EXPECT_NEAR(camera.counters().min_interval_s, 0.0033333, 2e-6);
+  EXPECT_NEAR(camera.counters().max_interval_s, 0.0033333, 2e-6);
 }
 
 TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
@@ -366,7 +371,9 @@ TEST_F(NightCameraTest, AMovingCarSamplesFasterAndItsEventsAreReproducible) {
   // intervals far below 1 / min_rate_hz (20 ms), but mostly above 1 / max_rate_hz (1 ms): the
   // filtered signal still settling after a step needs no samples.
   EXPECT_GT(c.samples, 40u);
-  EXPECT_GE(c.min_interval_s, 1.0 / config.sampling.max_rate_hz - 1e-9);
+  // No interval shorter than 1 / max_rate_hz but one before a ground-truth time, at least half
+  // that.
+  EXPECT_GE(c.min_interval_s, 0.5 / config.sampling.max_rate_hz - 1e-9);
   EXPECT_LT(c.max_interval_s, 0.01);
   EXPECT_GT(c.samples_by_flow + c.samples_by_log, c.samples / 2);
   EXPECT_LT(c.samples_at_max_rate, c.samples / 2);

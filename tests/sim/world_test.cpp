@@ -832,6 +832,59 @@ TEST(WorldTest, PedestrianPartsFollowTheGait) {
   EXPECT_TRUE(post[0].pose.translation().isApprox(Eigen::Vector3d(10.0, -4.0, 2.5)));
 }
 
+TEST(WorldTest, TheStateBetweenTwoStepsIsTheirInterpolation) {
+  // The ego at 40 km/h and a pedestrian walking across after its start: the states interpolated
+  // half-way between the steps at 1.2 s and 1.201 s of a 1 ms world match the state at 1.2005 s
+  // of a 0.5 ms world, up to what the different step makes the physics differ by.
+  auto make = [](double step_s) {
+    Scenario s = MakeScenario(40.0);
+    s.sim.step_s = step_s;
+    Actor a = Crossing(Side::kNearside, 5.0, 0.5, 4.0);
+    a.x_m = 20.0;
+    s.actors.push_back(a);
+    return s;
+  };
+  const Scenario coarse = make(0.001);
+  const Scenario fine = make(0.0005);
+  World a(coarse);
+  World b(fine);
+  for (int i = 0; i < 1200; ++i) a.Step();
+  const EgoState ego0 = a.ego();
+  const ActorState ped0 = a.actors()[0];
+  a.Step();
+  for (int i = 0; i < 2401; ++i) b.Step();
+  ASSERT_NEAR(b.time_s(), 1.2005, 1e-9);
+  ASSERT_TRUE(ped0.moving);
+  const EgoState ego = Interpolate(ego0, a.ego(), 0.5);
+  const ActorState ped = Interpolate(ped0, a.actors()[0], 0.5);
+  EXPECT_NEAR(ped.x_m, b.actors()[0].x_m, 1e-9);
+  EXPECT_NEAR(ped.y_m, b.actors()[0].y_m, 1e-9);
+  EXPECT_NEAR(ped.gait_phase_rad, b.actors()[0].gait_phase_rad, 1e-9);
+  // The two ends: f = 0 and 1 give the steps' own states.
+  EXPECT_EQ(Interpolate(ped0, a.actors()[0], 0.0).y_m, ped0.y_m);
+  EXPECT_EQ(Interpolate(ped0, a.actors()[0], 1.0).y_m, a.actors()[0].y_m);
+  EXPECT_TRUE(Interpolate(ego0, a.ego(), 1.0).pose.isApprox(a.ego().pose, 1e-12));
+  // The ego moves 5.6 mm a step; half-way lies within 0.1 mm of the finer world's.
+  EXPECT_NEAR(ego.pose.translation().x(), 0.5 * (ego0.x_m + a.ego().x_m), 1e-9);
+  EXPECT_NEAR(ego.pose.translation().x(), b.ego().pose.translation().x(), 1e-4);
+  EXPECT_NEAR(ego.x_m, b.ego().x_m, 1e-4);
+  EXPECT_TRUE(ego.pose.linear().isApprox(b.ego().pose.linear(), 1e-6));
+  // The parts drawn in the interpolated state are the finer world's parts.
+  const std::vector<BodyPart> parts = ActorParts(coarse.actors[0], ped);
+  const std::vector<BodyPart> expected = b.Parts(0);
+  ASSERT_EQ(parts.size(), expected.size());
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    EXPECT_TRUE(parts[k].pose.isApprox(expected[k].pose, 1e-9)) << parts[k].name;
+  }
+  // The heading takes the shorter turn across +-pi.
+  ActorState turn_a;
+  ActorState turn_b;
+  turn_a.yaw_rad = kPi - 0.1;
+  turn_b.yaw_rad = -kPi + 0.1;
+  EXPECT_NEAR(std::remainder(Interpolate(turn_a, turn_b, 0.5).yaw_rad - kPi, 2.0 * kPi), 0.0,
+              1e-12);
+}
+
 TEST(WorldTest, BoxCornersAreTheBoxsEightCornersInBitOrder) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.rotate(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1.0, 2.0, 3.0).normalized()));
