@@ -12,8 +12,10 @@
 /// clamped to [1 / max_rate_hz, 1 / min_rate_hz], and never later than the next ground-truth
 /// time; one that would fall less than 1 / max_rate_hz before that time comes earlier, at
 /// 1 / max_rate_hz before it or half-way there, whichever is later. So no interval is longer than
-/// the bounds ask, and none is shorter than 1 / max_rate_hz but the one or two before a
-/// ground-truth time (at least half that). smooth_change is the emulator's largest change
+/// the bounds ask (but for the 1 us a due time may move to a step), and none is shorter than
+/// 1 / max_rate_hz but the one or two before a ground-truth time (at least half that, or half
+/// the ground-truth period where that is shorter) and the one ending at the run's last state.
+/// smooth_change is the emulator's largest change
 /// of the input log intensity over the last interval dt among the pixels that changed by less
 /// than a threshold (EventEmulator::last_smooth_change): the log criterion of the sensor model. A
 /// moving edge makes its pixels jump by its whole contrast whatever the interval; those jumps are
@@ -158,9 +160,11 @@ class NightCamera {
   NightCamera(const Scenario& scenario, GlContext& context, const SensorConfig& config,
               uint64_t seed, Renderer::Options renderer_options = {});
 
-  /// Takes the world after a physics step: renders, emulates and records when a sample is due,
-  /// or, with last (the run's final state), whenever the world has moved on since the last
-  /// sample, so that the events cover the whole run. Returns whether it sampled.
+  /// Takes the world after a physics step: renders, emulates and records every sample due since
+  /// the last call, those before this step's time in the world interpolated linearly between the
+  /// last call's state and this one, and this step's when due or, with last (the run's final
+  /// state), whenever the world has moved on since the last sample, so that the events cover the
+  /// whole run. Returns whether it sampled.
   bool Observe(const World& world, bool last = false);
   /// Ends the run: the events held back by latency and readout come out.
   void Finish();

@@ -884,8 +884,10 @@ namespace {
 
 double Lerp(double a, double b, double f) { return a + f * (b - a); }
 
-/// a + f times the shorter turn from a to b (rad).
-double LerpAngle(double a, double b, double f) { return a + f * std::remainder(b - a, 2.0 * kPi); }
+/// a + f times the shorter turn from a to b (rad), in [-pi, pi].
+double LerpAngle(double a, double b, double f) {
+  return std::remainder(a + f * std::remainder(b - a, 2.0 * kPi), 2.0 * kPi);
+}
 
 }  // namespace
 
@@ -906,7 +908,6 @@ EgoState Interpolate(const EgoState& a, const EgoState& b, double f) {
   s.x_m = Lerp(a.x_m, b.x_m, f);
   s.y_m = Lerp(a.y_m, b.y_m, f);
   s.z_m = Lerp(a.z_m, b.z_m, f);
-  s.yaw_rad = LerpAngle(a.yaw_rad, b.yaw_rad, f);
   s.vx_mps = Lerp(a.vx_mps, b.vx_mps, f);
   s.vy_mps = Lerp(a.vy_mps, b.vy_mps, f);
   s.vz_mps = Lerp(a.vz_mps, b.vz_mps, f);
@@ -918,6 +919,9 @@ EgoState Interpolate(const EgoState& a, const EgoState& b, double f) {
   s.pose = Eigen::Isometry3d::Identity();
   s.pose.linear() = qa.slerp(f, qb).toRotationMatrix();
   s.pose.translation() = a.pose.translation() + f * (b.pose.translation() - a.pose.translation());
+  // The heading of the interpolated pose, as a step's comes from its pose.
+  const Eigen::Vector3d forward = s.pose.linear().col(0);
+  s.yaw_rad = std::atan2(forward.y(), forward.x());
   return s;
 }
 

@@ -109,12 +109,12 @@ struct Contact {
 [[nodiscard]] std::vector<BodyPart> ActorParts(const Actor& actor, const ActorState& state);
 
 /// The state a fraction f (0..1) of the way from a to b, for a time between two steps: positions,
-/// velocities and the gait phase linear, the heading along the shorter turn; `moving` from the
-/// nearer of the two.
+/// velocities and the gait phase linear, the heading along the shorter turn (in [-pi, pi]);
+/// `moving` from the nearer of the two.
 [[nodiscard]] ActorState Interpolate(const ActorState& a, const ActorState& b, double f);
 /// The same for the ego: the pose's translation linear and its rotation spherical (slerp), the
-/// velocities linear, the heading along the shorter turn; the actuation (accel, steer, brake,
-/// throttle) from b, which applied over the step.
+/// heading that of the interpolated pose, the velocities linear; the actuation (accel, steer,
+/// brake, throttle) from b, which applied over the step.
 [[nodiscard]] EgoState Interpolate(const EgoState& a, const EgoState& b, double f);
 
 class World {

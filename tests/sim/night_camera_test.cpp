@@ -317,13 +317,40 @@ TEST_F(NightCameraTest, AGroundTruthTimeBetweenStepsGetsASampleAtItsOwnTime) {
   ASSERT_EQ(truth.size(), 30u);  // k * 3,333,333 ns for k = 0 .. 29 (96.7 ms)
   for (std::size_t k = 0; k < truth.size(); ++k) {
     int64_t due_ns = static_cast<int64_t>(k) * 3'333'333;
-    // A time within the 1 us tolerance of a step (every third, 1 ns short of it) takes the step.
+    // A time within the 1 us tolerance of a step (every third, a few ns short of it) takes it.
     if (due_ns % 1'000'000 > 999'000) due_ns += 1'000'000 - due_ns % 1'000'000;
     EXPECT_EQ(truth[k].t_us, due_ns / 1000) << "row " << k;
   }
   EXPECT_EQ(camera.counters().samples, 30u);
   EXPECT_NEAR(camera.counters().min_interval_s, 0.0033333, 2e-6);
   EXPECT_NEAR(camera.counters().max_interval_s, 0.0033333, 2e-6);
+}
+
+TEST_F(NightCameraTest, GroundTruthBetweenStepsHoldsTheInterpolatedWorld) {
+  // At 50 km/h with ground truth every 0.75 ms, the rows between the 1 ms steps (a quarter, half
+  // and three quarters of the way) hold the ego where a world stepped every 0.25 ms has it then.
+  const std::string sensor =
+      "sensor: {aps: {enabled: false}, sampling: {ground_truth_hz: 1333.3333333333}}\n";
+  const Scenario s = StandingPedestrian(50.0, sensor);
+  NightCamera camera(s, *context_, ResolveSensor(s), 1);
+  World world(s);
+  Drive(camera, world, 30);
+  std::vector<GroundTruthRow> truth;
+  camera.TakeGroundTruth(truth);
+  ASSERT_EQ(truth.size(), 41u);  // 0, 0.75, ..., 30 ms
+  Scenario fine_scenario = s;
+  fine_scenario.sim.step_s = 0.00025;
+  World fine(fine_scenario);
+  std::size_t between = 0;
+  for (const GroundTruthRow& row : truth) {
+    while (std::llround(fine.time_s() * 1e6) < row.t_us) fine.Step();
+    ASSERT_EQ(std::llround(fine.time_s() * 1e6), row.t_us);
+    between += row.t_us % 1000 != 0 ? 1 : 0;
+    EXPECT_NEAR(row.ego.x_m, fine.ego().x_m, 2e-4) << "t = " << row.t_us << " us";
+    EXPECT_NEAR(row.camera_pose.translation().x(),
+                camera.camera().WorldPose(fine.ego().pose).translation().x(), 2e-4);
+  }
+  EXPECT_EQ(between, 30u);
 }
 
 TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {

@@ -876,13 +876,36 @@ TEST(WorldTest, TheStateBetweenTwoStepsIsTheirInterpolation) {
   for (std::size_t k = 0; k < parts.size(); ++k) {
     EXPECT_TRUE(parts[k].pose.isApprox(expected[k].pose, 1e-9)) << parts[k].name;
   }
-  // The heading takes the shorter turn across +-pi.
+  // A quarter of the way, against a world stepped at a quarter of the step.
+  const Scenario quarter = make(0.00025);
+  World c(quarter);
+  for (int i = 0; i < 4801; ++i) c.Step();
+  ASSERT_NEAR(c.time_s(), 1.20025, 1e-9);
+  const EgoState ego_q = Interpolate(ego0, a.ego(), 0.25);
+  EXPECT_NEAR(ego_q.x_m, c.ego().x_m, 1e-4);
+  EXPECT_NEAR(ego_q.pose.translation().x(), c.ego().pose.translation().x(), 1e-4);
+  EXPECT_NEAR(ego_q.speed_mps, c.ego().speed_mps, 1e-3);
+  EXPECT_NEAR(Interpolate(ped0, a.actors()[0], 0.25).y_m, c.actors()[0].y_m, 1e-9);
+  // The rotation a quarter of the way from no turn to a 0.2 rad yaw and 0.02 rad pitch.
+  EgoState r0;
+  EgoState r1;
+  r1.pose.linear() = (Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ()) *
+                      Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()))
+                         .toRotationMatrix();
+  const Eigen::AngleAxisd turn(r1.pose.linear());
+  const EgoState rq = Interpolate(r0, r1, 0.25);
+  EXPECT_TRUE(rq.pose.linear().isApprox(
+      Eigen::AngleAxisd(0.25 * turn.angle(), turn.axis()).toRotationMatrix(), 1e-12));
+  EXPECT_NEAR(rq.yaw_rad, std::atan2(rq.pose.linear()(1, 0), rq.pose.linear()(0, 0)), 1e-15);
+  // The heading takes the shorter turn across +-pi, and stays in [-pi, pi].
   ActorState turn_a;
   ActorState turn_b;
   turn_a.yaw_rad = kPi - 0.1;
   turn_b.yaw_rad = -kPi + 0.1;
   EXPECT_NEAR(std::remainder(Interpolate(turn_a, turn_b, 0.5).yaw_rad - kPi, 2.0 * kPi), 0.0,
               1e-12);
+  const double past = Interpolate(turn_a, turn_b, 0.75).yaw_rad;  // 0.05 rad past pi
+  EXPECT_NEAR(past, -kPi + 0.05, 1e-12);
 }
 
 TEST(WorldTest, BoxCornersAreTheBoxsEightCornersInBitOrder) {
