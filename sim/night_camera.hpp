@@ -15,15 +15,15 @@
 /// the bounds ask (but for the 1 us a due time may move to a step), and none is shorter than
 /// 1 / max_rate_hz but the one or two before a ground-truth time (at least half that, or half
 /// the ground-truth period where that is shorter) and the one ending at the run's last state.
-/// smooth_change is the emulator's largest change
-/// of the input log intensity over the last interval dt among the pixels that changed by less
-/// than a threshold (EventEmulator::last_smooth_change): the log criterion of the sensor model. A
-/// moving edge makes its pixels jump by its whole contrast whatever the interval; those jumps are
-/// bounded instead by the motion: max_flow is the largest image speed (pixels per second) of any
-/// visible point (ImageFlowBound: from the depth buffer, through the lens's distortion), the
-/// camera's whole rigid-body motion (CameraMotionOf) and each actor's velocity (three times the
-/// body's for a pedestrian, whose feet swing ahead of it), so that no image point moves more than
-/// max_flow_px between samples.
+/// smooth_change is the emulator's largest change of the input log intensity over the last
+/// interval dt among the pixels that changed by less than a threshold
+/// (EventEmulator::last_smooth_change): the log criterion of the sensor model. A moving edge makes
+/// its pixels jump by its whole contrast whatever the interval; those jumps are bounded instead by
+/// the motion: max_flow is the largest image speed (pixels per second) of any visible point
+/// (ImageFlowBound: from the depth buffer, through the lens's distortion), the camera's whole
+/// rigid-body motion (CameraMotionOf) and each actor's velocity (three times the body's for a
+/// pedestrian, whose feet swing ahead of it), so that no image point moves more than max_flow_px
+/// between samples.
 ///
 /// Ground truth. At every ground-truth time: the ego's and the camera's pose and, per actor, its
 /// state, its box as projected (the image box of its parts' corners, clipped to the image) and as
