@@ -136,6 +136,10 @@ struct EventLabelColumns {
 /// Reads every label of an HDF5 event file; throws FormatError when it has none.
 EventLabelColumns ReadEventLabels(const std::filesystem::path& path);
 
+/// Whether path is an HDF5 event file (DSEC layout) with per-event labels; false for any other
+/// format. Throws FormatError for a missing or unreadable file.
+bool HasEventLabels(const std::filesystem::path& path);
+
 /// The formats noctua writes: kText, kHdf5Dsec and kAedat4.
 std::unique_ptr<EventWriter> CreateEventWriter(const std::filesystem::path& path, Format format,
                                                Resolution resolution);

@@ -592,6 +592,11 @@ class Hdf5Writer final : public EventWriter {
 
 }  // namespace
 
+bool HasEventLabelsImpl(const std::filesystem::path& path) {
+  const H5Handle file = OpenFile(path);
+  return HasDataset(file.get(), "/events/source") && HasDataset(file.get(), "/events/object");
+}
+
 EventLabelColumns ReadEventLabelsImpl(const std::filesystem::path& path) {
   const H5Handle file = OpenFile(path);
   if (!HasDataset(file.get(), "/events/source") || !HasDataset(file.get(), "/events/object")) {
@@ -646,5 +651,10 @@ std::unique_ptr<EventWriter> CreateHdf5Writer(const std::filesystem::path& path,
 namespace noctua::io {
 EventLabelColumns ReadEventLabels(const std::filesystem::path& path) {
   return detail::ReadEventLabelsImpl(path);
+}
+
+bool HasEventLabels(const std::filesystem::path& path) {
+  const Format format = DetectFormat(path);
+  return format == Format::kHdf5Dsec && detail::HasEventLabelsImpl(path);
 }
 }  // namespace noctua::io

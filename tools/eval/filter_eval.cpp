@@ -6,11 +6,18 @@
 #include <map>
 #include <sstream>
 
+#include "core/check.hpp"
 #include "core/io/event_reader.hpp"
 #include "core/random.hpp"
 #include "core/synth/noise.hpp"
 
 namespace noctua::eval {
+
+namespace {
+/// /events/source of a signal event (sim::EventSource::kSignal, which this library does not
+/// link).
+constexpr uint8_t kSignalSource = 0;
+}  // namespace
 
 std::vector<CorrelationFilter::Params> FilterRocOptions::DefaultFilters() {
   std::vector<CorrelationFilter::Params> filters;
@@ -26,12 +33,37 @@ std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
   std::vector<uint8_t> keep;
   for (const std::string& path : options.recordings) {
     Resolution res;
-    const std::vector<Event> signal = io::ReadAllEvents(path, {}, &res);
+    const std::vector<Event> recorded = io::ReadAllEvents(path, {}, &res);
     const std::filesystem::path p(path);
     const std::string name = (p.parent_path().filename() / p.filename()).string();
-    for (double rate : options.rates_hz) {
+    // Whether each recorded event is signal: all of them, unless the file labels them.
+    std::vector<uint8_t> recorded_signal(recorded.size(), 1);
+    const bool labelled = io::HasEventLabels(path);
+    if (labelled) {
+      const io::EventLabelColumns labels = io::ReadEventLabels(path);
+      NOCTUA_THROW_UNLESS(labels.source.size() == recorded.size(),
+                          path << ": " << labels.source.size() << " labels for " << recorded.size()
+                               << " events (expected one per event)");
+      for (std::size_t i = 0; i < recorded.size(); ++i) {
+        recorded_signal[i] = labels.source[i] == kSignalSource ? 1 : 0;
+      }
+    }
+    const auto own_noise = static_cast<uint64_t>(
+        std::count(recorded_signal.begin(), recorded_signal.end(), uint8_t{0}));
+    std::vector<double> rates;
+    const auto& asked = options.rates_hz;
+    if (own_noise > 0 && std::find(asked.begin(), asked.end(), 0.0) == asked.end()) {
+      rates.push_back(0.0);
+    }
+    for (double rate : asked) rates.push_back(rate);
+    for (double rate : rates) {
       const uint64_t seed = DeriveSeed(options.seed, name + "@" + std::to_string(rate));
-      const synth::LabeledEvents mixed = synth::InjectShotNoise(signal, res, rate, seed);
+      synth::LabeledEvents mixed = synth::InjectShotNoise(recorded, res, rate, seed);
+      // The merge keeps the recording's order, so its k-th event is the k-th one marked.
+      std::size_t k = 0;
+      for (uint8_t& is_signal : mixed.is_signal) {
+        if (is_signal != 0) is_signal = recorded_signal[k++];
+      }
       const auto n_signal = static_cast<uint64_t>(
           std::count(mixed.is_signal.begin(), mixed.is_signal.end(), uint8_t{1}));
       const uint64_t n_noise = mixed.events.size() - n_signal;
@@ -41,6 +73,8 @@ std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
         curve.rate_hz = rate;
         curve.signal_events = n_signal;
         curve.noise_events = n_noise;
+        curve.own_noise_events = own_noise;
+        curve.labelled = labelled;
         for (int64_t dt : options.dts_us) {
           params.dt_us = dt;
           CorrelationFilter filter(res, params);
@@ -87,9 +121,18 @@ std::string FilterRocMarkdown(const std::vector<FilterCurve>& curves) {
   for (auto& [key, group] : groups) {
     std::sort(group.begin(), group.end(),
               [](const FilterCurve* a, const FilterCurve* b) { return a->auc > b->auc; });
-    md << "\n### " << key.first << ", " << Fixed(key.second, 0) << " Hz/pixel shot noise ("
-       << group.front()->signal_events << " signal, " << group.front()->noise_events
-       << " noise events)\n\n";
+    const FilterCurve& first = *group.front();
+    md << "\n### " << key.first << ", ";
+    if (key.second > 0.0) {
+      md << Fixed(key.second, 0) << " Hz/pixel shot noise injected";
+    } else {
+      md << "as recorded, nothing injected";
+    }
+    md << " (" << first.signal_events << " signal, " << first.noise_events << " noise events";
+    if (first.own_noise_events > 0) {
+      md << ", " << first.own_noise_events << " of them labelled noise in the file";
+    }
+    md << ")\n\n";
     md << "| filter | ROC AUC | TPR at 5 % FPR | best dt (max TPR-FPR) |\n|---|---|---|---|\n";
     for (const FilterCurve* c : group) {
       const auto best = std::max_element(
@@ -122,8 +165,8 @@ std::string FilterRocSummaryMarkdown(const std::vector<FilterCurve>& curves) {
     std::sort(rows.begin(), rows.end(),
               [](const auto& a, const auto& b) { return a.second.first > b.second.first; });
     for (const auto& [name, m] : rows) {
-      md << "| " << Fixed(rate, 0) << " Hz | " << name << " | " << Fixed(m.first, 4) << " | "
-         << Fixed(m.second, 4) << " |\n";
+      md << "| " << (rate > 0.0 ? Fixed(rate, 0) + " Hz" : std::string("as recorded")) << " | "
+         << name << " | " << Fixed(m.first, 4) << " | " << Fixed(m.second, 4) << " |\n";
     }
   }
   return md.str();

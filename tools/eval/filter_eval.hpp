@@ -6,6 +6,11 @@
 /// fraction of recording events a filter keeps, FPR the fraction of injected events it keeps.
 /// Real recordings carry some sensor noise of their own, which counts as signal here, so a
 /// perfect AUC of 1 is out of reach by construction; every filter sees the same input.
+///
+/// A recording that labels its events (an HDF5 file of `noctua render`, /events/source) keeps
+/// its labels: its events labelled signal are the signal and its shot, leak and hot events count
+/// as noise beside the injected ones; if it has noise of its own it is also scored as it is (a
+/// curve of rate 0, nothing injected). So a simulated run gives the ROC against the truth.
 
 #include <cstdint>
 #include <string>
@@ -38,10 +43,14 @@ struct FilterCurve {
   double auc = 0.0;
   double tpr_at_5pct_fpr = 0.0;
   uint64_t signal_events = 0;
-  uint64_t noise_events = 0;
+  uint64_t noise_events = 0;      ///< Injected and, for a labelled recording, its own.
+  uint64_t own_noise_events = 0;  ///< The labelled recording's shot, leak and hot events.
+  bool labelled = false;          ///< Whether the recording's labels set signal and noise.
 };
 
-/// Runs every (recording, rate, filter) curve; deterministic for a given seed.
+/// Runs every (recording, rate, filter) curve; deterministic for a given seed. Throws
+/// noctua::Error naming the file for an unreadable recording or a labelled one whose label
+/// count is not its event count.
 std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options);
 
 /// A Markdown table: per recording and rate, each filter's AUC and TPR at 5 % FPR, best first.

@@ -1,5 +1,6 @@
 // `noctua eval`: the quality harnesses, writing their tables and plots under results/.
 
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -33,6 +34,8 @@ nlohmann::json CurvesJson(const std::vector<eval::FilterCurve>& curves) {
                    {"tpr_at_5pct_fpr", c.tpr_at_5pct_fpr},
                    {"signal_events", c.signal_events},
                    {"noise_events", c.noise_events},
+                   {"labelled", c.labelled},
+                   {"own_noise_events", c.own_noise_events},
                    {"points", points}});
   }
   return out;
@@ -43,9 +46,18 @@ void PlotRoc(const std::filesystem::path& png, const std::vector<eval::FilterCur
   std::vector<PlotSpec> specs;
   std::vector<std::vector<Series>> panels;
   const int colors[] = {0xD62728, 0x1F77B4, 0x2CA02C, 0x9467BD, 0xFF7F0E};
-  for (double rate : {1.0, 5.0, 10.0}) {
+  // One panel per noise rate of the recording, in increasing order (0: as recorded).
+  std::vector<double> rates;
+  for (const auto& c : curves) {
+    if (c.recording == recording && std::find(rates.begin(), rates.end(), c.rate_hz) == rates.end())
+      rates.push_back(c.rate_hz);
+  }
+  std::sort(rates.begin(), rates.end());
+  for (double rate : rates) {
     PlotSpec spec;
-    spec.title = recording + ", " + std::to_string(static_cast<int>(rate)) + " Hz/px noise";
+    spec.title = recording + ", " +
+                 (rate > 0.0 ? std::to_string(static_cast<int>(rate)) + " Hz/px noise"
+                             : std::string("as recorded"));
     spec.x_label = "FPR (noise kept)";
     spec.y_label = "TPR (signal kept)";
     std::vector<Series> series;
@@ -74,7 +86,9 @@ void PlotRoc(const std::filesystem::path& png, const std::vector<eval::FilterCur
 
 void AddFilterEval(CLI::App& parent) {
   auto* cmd = parent.add_subcommand(
-      "filter", "ROC of the denoising filters on real recordings with injected shot noise");
+      "filter",
+      "ROC of the denoising filters on recordings with injected shot noise (and on a simulated "
+      "run's own labels)");
   struct Options {
     std::vector<std::string> recordings;
     std::filesystem::path data = DefaultDataDir();
@@ -105,19 +119,31 @@ void AddFilterEval(CLI::App& parent) {
               << options.rates_hz.size() << " noise rates x " << options.filters.size()
               << " filters x " << options.dts_us.size() << " dt values\n";
     const auto curves = eval::RunFilterRoc(options);
+    const bool any_labelled = std::any_of(curves.begin(), curves.end(),
+                                          [](const eval::FilterCurve& c) { return c.labelled; });
     std::string md = "# Denoising ROC\n\nSeeded shot noise (seed " + std::to_string(opts->seed) +
-                     ") injected into real DAVIS240C recordings; the recordings' own events are "
-                     "the signal. Each filter is swept over dt = 0.1 ms .. 1 s.\n\n## Mean over "
-                     "recordings\n\n" +
-                     eval::FilterRocSummaryMarkdown(curves) + "\n## Per recording\n" +
-                     eval::FilterRocMarkdown(curves);
+                     ") injected into the recordings; a recording's own events are the signal";
+    md += any_labelled ? ", except in a file that labels its events (a simulated run): there its "
+                         "events labelled signal are the signal and its shot, leak and hot events "
+                         "count as noise beside the injected ones, and it is also scored as "
+                         "recorded, with nothing injected."
+                       : ".";
+    md += " Each filter is swept over dt = 0.1 ms .. 1 s.\n\n## Mean over recordings\n\n" +
+          eval::FilterRocSummaryMarkdown(curves) + "\n## Per recording\n" +
+          eval::FilterRocMarkdown(curves);
     // The table, the curves and the plot are moved into place together, once all are written.
     StagedOutputs staged(opts->out);
     WriteFileAtomic(staged.Path("filter_roc.md"), md);
     WriteFileAtomic(staged.Path("filter_roc.json"), CurvesJson(curves).dump(1));
     if (!curves.empty()) {
-      // The moving arm of the pick task is the closest to an obstacle seen by a still camera.
+      // The moving arm of the pick task is the closest to an obstacle seen by a still camera;
+      // without it, the first recording with noise of its own (a simulated night), else the
+      // first.
       std::string shown = curves.front().recording;
+      const auto own = std::find_if(curves.begin(), curves.end(), [](const eval::FilterCurve& c) {
+        return c.own_noise_events > 0;
+      });
+      if (own != curves.end()) shown = own->recording;
       for (const auto& c : curves) {
         if (c.recording.find("pick") != std::string::npos) shown = c.recording;
       }

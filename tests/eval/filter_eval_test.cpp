@@ -1,0 +1,121 @@
+#include "tools/eval/filter_eval.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/io/event_reader.hpp"
+#include "tests/testing/io_helpers.hpp"
+
+namespace noctua::eval {
+namespace {
+
+constexpr Resolution kRes{64, 48};
+
+/// A vertical bar sweeping right at 1 px/ms over columns 0..59, a column's pixels firing 1 us
+/// apart (label 0, signal), and `noise` isolated events away from the bar and from each other
+/// (label 1, shot). Sorted by time.
+struct Recording {
+  std::vector<Event> events;
+  std::vector<uint8_t> source;
+};
+
+Recording SweepWithIsolatedNoise(int noise) {
+  Recording r;
+  for (int x = 0; x < 60; ++x) {
+    for (int y = 0; y < kRes.height; ++y) {
+      r.events.push_back({1000 * x + y, static_cast<uint16_t>(x), static_cast<uint16_t>(y), true});
+      r.source.push_back(0);
+    }
+  }
+  // Noise events 1 ms apart from t = 30.5 ms in column 62, two columns beyond the bar's last,
+  // on rows 4 apart.
+  for (int i = 0; i < noise; ++i) {
+    const int64_t t = 30'000 + 1000 * i + 500;
+    const auto x = static_cast<uint16_t>(62);
+    const auto y = static_cast<uint16_t>(4 * (i % 12));
+    r.events.push_back({t, x, y, false});
+    r.source.push_back(1);
+  }
+  std::vector<std::size_t> order(r.events.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return r.events[a].t < r.events[b].t; });
+  Recording sorted;
+  for (std::size_t i : order) {
+    sorted.events.push_back(r.events[i]);
+    sorted.source.push_back(r.source[i]);
+  }
+  return sorted;
+}
+
+std::filesystem::path WriteH5(const std::string& name, const Recording& r, bool labels) {
+  const std::filesystem::path path = noctua::testing::TempFile(name, "");
+  std::filesystem::remove(path);
+  auto writer = io::CreateEventWriter(path, io::Format::kHdf5Dsec, kRes);
+  writer->Write(r.events);
+  if (labels) {
+    const std::vector<int32_t> object(r.events.size(), 0);
+    writer->WriteLabels(r.source, object);
+  }
+  writer->Close();
+  return path;
+}
+
+FilterRocOptions Options(const std::filesystem::path& path) {
+  FilterRocOptions o;
+  o.recordings = {path.string()};
+  o.rates_hz = {50.0};
+  o.dts_us = {200, 2'000, 20'000};
+  o.filters = {CorrelationFilter::BafParams(0)};
+  return o;
+}
+
+TEST(FilterRocTest, ALabelledRecordingIsScoredByItsLabelsAsRecordedAndWithNoiseAdded) {
+  const Recording r = SweepWithIsolatedNoise(24);
+  const auto own_noise = static_cast<uint64_t>(std::count(r.source.begin(), r.source.end(), 1));
+  const std::filesystem::path path = WriteH5("labelled.h5", r, true);
+  ASSERT_TRUE(io::HasEventLabels(path));
+  const std::vector<FilterCurve> curves = RunFilterRoc(Options(path));
+  ASSERT_EQ(curves.size(), 2u);  // as recorded (rate 0), then the asked 50 Hz
+  const FilterCurve& recorded = curves[0];
+  const FilterCurve& injected = curves[1];
+  EXPECT_EQ(recorded.rate_hz, 0.0);
+  EXPECT_EQ(injected.rate_hz, 50.0);
+  for (const FilterCurve* c : {&recorded, &injected}) {
+    EXPECT_TRUE(c->labelled);
+    EXPECT_EQ(c->signal_events, r.events.size() - own_noise);
+    EXPECT_EQ(c->own_noise_events, own_noise);
+  }
+  EXPECT_EQ(recorded.noise_events, own_noise);
+  EXPECT_GT(injected.noise_events, own_noise + 100);  // 50 Hz over 64 x 48 pixels and 60 ms
+  // As recorded, the isolated events never have support and the bar's always do within 2 ms:
+  // the middle dt keeps all the signal and none of the noise.
+  ASSERT_EQ(recorded.points.size(), 3u);
+  EXPECT_DOUBLE_EQ(recorded.points[1].fpr, 0.0);
+  EXPECT_GT(recorded.points[1].tpr, 0.99);
+  EXPECT_GT(recorded.auc, 0.99);
+}
+
+TEST(FilterRocTest, AnUnlabelledRecordingCountsEveryEventAsSignal) {
+  const Recording r = SweepWithIsolatedNoise(24);
+  const std::filesystem::path path = WriteH5("unlabelled.h5", r, false);
+  ASSERT_FALSE(io::HasEventLabels(path));
+  const std::vector<FilterCurve> curves = RunFilterRoc(Options(path));
+  ASSERT_EQ(curves.size(), 1u);  // no curve as recorded: there is no noise to score
+  EXPECT_FALSE(curves[0].labelled);
+  EXPECT_EQ(curves[0].signal_events, r.events.size());
+  EXPECT_EQ(curves[0].own_noise_events, 0u);
+}
+
+TEST(FilterRocTest, ATextRecordingHasNoLabels) {
+  const std::filesystem::path path = noctua::testing::TempFile("events.txt", "0.000001 1 2 1\n");
+  EXPECT_FALSE(io::HasEventLabels(path));
+}
+
+}  // namespace
+}  // namespace noctua::eval
