@@ -164,6 +164,16 @@ Eigen::Vector2d Camera::Undistort(const Eigen::Vector2d& d) const {
   return p;
 }
 
+Camera Camera::Subdivided(int n) const {
+  NOCTUA_THROW_UNLESS(n >= 1, "Camera::Subdivided: expected n >= 1, got " << n);
+  if (n == 1) return *this;
+  CameraMount finer = mount_settings_;
+  finer.width_px = width_ * n;
+  finer.height_px = height_ * n;
+  finer.pixel_pitch_m = mount_settings_.pixel_pitch_m / n;
+  return Camera(finer);
+}
+
 Camera Camera::PinholeCovering() const {
   if (!distorted_) return *this;
   // The undistorted footprint of the image's border, one pixel beyond it on every side.

@@ -64,6 +64,9 @@ class Camera {
   /// holds every ray of this one's (for rendering a distorted image by resampling); this camera
   /// itself when it does not distort.
   [[nodiscard]] Camera PinholeCovering() const;
+  /// The same camera with each pixel split into n x n (n times the width and height, pixels
+  /// n times smaller, the same field of view and lens); throws noctua::Error unless n >= 1.
+  [[nodiscard]] Camera Subdivided(int n) const;
 
  private:
   int width_ = 0;

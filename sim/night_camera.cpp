@@ -20,6 +20,8 @@ constexpr double kGaitFactor = 3.0;
 /// Rates (Hz) the camera accepts for its sampling bounds and ground truth.
 constexpr double kMinRateHz = 0.1;
 constexpr double kMaxRateHz = 1e5;
+/// Largest samples per pixel along each axis (Renderer::Options::supersample).
+constexpr int kMaxSupersample = 4;
 
 /// The overridable fields of a SensorConfig, by dotted name.
 class SensorFields {
@@ -58,6 +60,7 @@ class SensorFields {
     Add("sampling.max_rate_hz", &s.max_rate_hz);
     Add("sampling.max_flow_px", &s.max_flow_px);
     Add("sampling.ground_truth_hz", &c.ground_truth_hz);
+    Add("sampling.supersample", &c.supersample);
     ApsCamera::Params& a = c.aps;
     Add("aps.enabled", &c.aps_enabled);
     Add("aps.frame_rate_hz", &a.frame_rate_hz);
@@ -137,6 +140,9 @@ void CheckSampling(const SensorConfig& c) {
   check("sampling.min_rate_hz", c.sampling.min_rate_hz);
   check("sampling.max_rate_hz", c.sampling.max_rate_hz);
   check("sampling.ground_truth_hz", c.ground_truth_hz);
+  NOCTUA_THROW_UNLESS(c.supersample >= 1 && c.supersample <= kMaxSupersample,
+                      "sampling.supersample: expected an integer 1 to "
+                          << kMaxSupersample << ", got " << c.supersample);
 }
 
 AdaptiveSampling DefaultRenderSampling() {
@@ -242,15 +248,24 @@ double MaxImageFlow(const Camera& camera, const Eigen::Isometry3d& camera_pose,
   return ImageFlowBound(camera, stride).Max(camera_pose, motion, frame, actor_velocity);
 }
 
+namespace {
+// The renderer's options with the sensor's supersampling; the sampling is checked first, so that
+// a bad value is named as the sensor's field.
+Renderer::Options WithSupersample(Renderer::Options options, const SensorConfig& config) {
+  CheckSampling(config);
+  options.supersample = config.supersample;
+  return options;
+}
+}  // namespace
+
 NightCamera::NightCamera(const Scenario& scenario, GlContext& context, const SensorConfig& config,
                          uint64_t seed, Renderer::Options renderer_options)
     : scenario_(scenario),
       config_(config),
-      renderer_(scenario, context, renderer_options),
+      renderer_(scenario, context, WithSupersample(renderer_options, config)),
       emulator_(Resolution{renderer_.camera().width(), renderer_.camera().height()}, config.events,
                 DeriveSeed(seed, "camera/events")),
       flow_bound_(renderer_.camera()) {
-  CheckSampling(config_);
   if (config_.aps_enabled) {
     aps_.emplace(emulator_.resolution(), config_.aps, DeriveSeed(seed, "camera/aps"));
   }

@@ -53,7 +53,9 @@ struct SensorConfig {
   EventEmulator::Params events;
   AdaptiveSampling sampling;
   double ground_truth_hz = 100.0;  ///< Ground-truth rows per second (each gets a sample).
-  bool aps_enabled = true;         ///< Conventional frames beside the events.
+  /// Renderer::Options::supersample: n x n samples over each pixel's area (1 .. 4).
+  int supersample = 1;
+  bool aps_enabled = true;  ///< Conventional frames beside the events.
   ApsCamera::Params aps;
 };
 
@@ -155,8 +157,9 @@ struct NightCameraCounters {
 
 class NightCamera {
  public:
-  /// Builds the renderer in context (current, sized to the camera) and the emulator and frame
-  /// camera from config; the random streams derive from seed.
+  /// Builds the renderer in context (current, sized to the camera; renderer_options with
+  /// config's supersample) and the emulator and frame camera from config; the random streams
+  /// derive from seed. Throws noctua::Error naming the field for invalid sampling.
   NightCamera(const Scenario& scenario, GlContext& context, const SensorConfig& config,
               uint64_t seed, Renderer::Options renderer_options = {});
 

@@ -16,6 +16,8 @@ namespace noctua::sim {
 namespace {
 
 constexpr int kMaxLamps = 64;
+/// Largest Options::supersample.
+constexpr int kMaxSupersample = 4;
 // Surface kinds of the static scene: which program variant draws a surface and how it finds the
 // albedo (see Variant).
 constexpr float kPlain = 0.0f;     // The vertex albedo as it is.
@@ -711,6 +713,9 @@ void Renderer::Options::Validate() const {
   NOCTUA_THROW_UNLESS(max_street_lamps >= 0 && max_street_lamps <= kMaxLamps,
                       "Renderer::Options.max_street_lamps: expected 0 to " << kMaxLamps << ", got "
                                                                            << max_street_lamps);
+  NOCTUA_THROW_UNLESS(supersample >= 1 && supersample <= kMaxSupersample,
+                      "Renderer::Options.supersample: expected 1 to " << kMaxSupersample << ", got "
+                                                                      << supersample);
 }
 
 double HeadlightIntensityCd(Headlights beam, const Eigen::Vector3d& d) {
@@ -836,7 +841,8 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
       context_(context),
       options_(options),
       camera_(scenario.ego.camera, CameraWhere(scenario)),
-      render_camera_(camera_.PinholeCovering()),
+      render_camera_(camera_.PinholeCovering().Subdivided(
+          std::clamp(options.supersample, 1, kMaxSupersample))),
       gl_(std::make_unique<Gl>()) {
   options_.Validate();
   const Road& road = scenario_.environment.road;
@@ -1090,25 +1096,30 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     f.object.resize(pixels);
   };
   size(frame_, camera_.width(), camera_.height());
-  if (camera_.distorted()) {
+  if (Resamples()) {
     size(pinhole_frame_, render_camera_.width(), render_camera_.height());
     const int pw_px = render_camera_.width();
     const int ph_px = render_camera_.height();
     const double f = camera_.focal_px();
+    const double render_f = render_camera_.focal_px();
+    const auto clamp_x = [&](double v) { return std::clamp(static_cast<int>(v), 0, pw_px - 1); };
+    const auto clamp_y = [&](double v) { return std::clamp(static_cast<int>(v), 0, ph_px - 1); };
+    // The point (u, v) of the sensor image (pixel units) in continuous pinhole pixel coordinates
+    // relative to the pinhole pixels' centres.
+    const auto to_pinhole = [&](double u, double v) {
+      const Eigen::Vector2d d((u - 0.5 * frame_.width) / f, (v - 0.5 * frame_.height) / f);
+      const Eigen::Vector2d n = camera_.distorted() ? camera_.Undistort(d) : d;
+      return Eigen::Vector2d(0.5 * pw_px + render_f * n.x() - 0.5,
+                             0.5 * ph_px + render_f * n.y() - 0.5);
+    };
+    const int ss = options_.supersample;
     resample_.resize(frame_.lux.size());
+    if (ss > 1) box_.resize(frame_.lux.size() * static_cast<std::size_t>(ss * ss));
     for (int y = 0; y < frame_.height; ++y) {
       for (int x = 0; x < frame_.width; ++x) {
-        const Eigen::Vector2d n = camera_.Undistort(Eigen::Vector2d(
-            (x + 0.5 - 0.5 * frame_.width) / f, (y + 0.5 - 0.5 * frame_.height) / f));
-        // Continuous pinhole pixel coordinates, then relative to the pixel centres.
-        const double fx = 0.5 * pw_px + f * n.x() - 0.5;
-        const double fy = 0.5 * ph_px + f * n.y() - 0.5;
-        const auto clamp_x = [&](double v) {
-          return std::clamp(static_cast<int>(v), 0, pw_px - 1);
-        };
-        const auto clamp_y = [&](double v) {
-          return std::clamp(static_cast<int>(v), 0, ph_px - 1);
-        };
+        const Eigen::Vector2d centre = to_pinhole(x + 0.5, y + 0.5);
+        const double fx = centre.x();
+        const double fy = centre.y();
         const double cx0 = std::floor(fx);
         const double cy0 = std::floor(fy);
         const auto wx = static_cast<float>(fx - cx0);
@@ -1124,6 +1135,20 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
         r.index = {at(xa, ya), at(xb, ya), at(xa, yb), at(xb, yb)};
         r.weight = {(1.0f - wx) * (1.0f - wy), wx * (1.0f - wy), (1.0f - wx) * wy, wx * wy};
         r.nearest = at(clamp_x(std::round(fx)), clamp_y(std::round(fy)));
+        if (ss > 1) {
+          // The pinhole pixel nearest each of the n x n points at the centres of the pixel's
+          // n x n cells (without distortion, exactly the pixel's block of the finer image).
+          uint32_t* box = box_.data() + frame_.Index(x, y) * static_cast<std::size_t>(ss * ss);
+          for (int j = 0; j < ss; ++j) {
+            for (int i = 0; i < ss; ++i) {
+              const Eigen::Vector2d q = to_pinhole(x + (i + 0.5) / ss, y + (j + 0.5) / ss);
+              box[j * ss + i] = at(clamp_x(std::round(q.x())), clamp_y(std::round(q.y())));
+            }
+          }
+          // Depth and object id from the cell at the centre (for even n, the one below and
+          // right of it), which rounding cannot move.
+          r.nearest = box[(ss / 2) * ss + ss / 2];
+        }
       }
     }
   }
@@ -1433,19 +1458,26 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   draw(kTextured, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
   gl.BindVertexArray(0);
   context_.CheckError("Renderer::Render");
-  Frame& read = camera_.distorted() ? pinhole_frame_ : frame_;
+  Frame& read = Resamples() ? pinhole_frame_ : frame_;
   g.target->ReadChannel(TargetChannel::kLuminance, read.lux);
   g.target->ReadChannel(TargetChannel::kDepth, read.depth_m);
   g.target->ReadObjectIds(read.object);
-  if (camera_.distorted()) {
-    for (std::size_t i = 0; i < resample_.size(); ++i) {
-      const Resample& r = resample_[i];
-      float lux = 0.0f;
+  if (!Resamples()) return frame_;
+  const auto n = static_cast<std::size_t>(options_.supersample * options_.supersample);
+  const float inverse_n = 1.0f / static_cast<float>(n);
+  for (std::size_t i = 0; i < resample_.size(); ++i) {
+    const Resample& r = resample_[i];
+    float lux = 0.0f;
+    if (n > 1) {
+      const uint32_t* box = box_.data() + i * n;
+      for (std::size_t k = 0; k < n; ++k) lux += pinhole_frame_.lux[box[k]];
+      lux *= inverse_n;
+    } else {
       for (std::size_t k = 0; k < 4; ++k) lux += r.weight[k] * pinhole_frame_.lux[r.index[k]];
-      frame_.lux[i] = lux;
-      frame_.depth_m[i] = pinhole_frame_.depth_m[r.nearest];
-      frame_.object[i] = pinhole_frame_.object[r.nearest];
     }
+    frame_.lux[i] = lux;
+    frame_.depth_m[i] = pinhole_frame_.depth_m[r.nearest];
+    frame_.object[i] = pinhole_frame_.object[r.nearest];
   }
   return frame_;
 }

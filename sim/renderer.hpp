@@ -125,6 +125,11 @@ class Renderer {
     double near_m = 0.1;  ///< Clip planes.
     double far_m = 1000.0;
     int max_street_lamps = 64;  ///< The nearest ones to the camera light each frame (1 .. 64).
+    /// Samples per pixel along each axis (1 .. 4): with n > 1 the scene is rendered at n x n
+    /// points spread evenly over each pixel's area and a pixel's illuminance is their mean, as a
+    /// photodiode integrates its area (an edge crossing it ramps instead of stepping); depth and
+    /// object id stay those at the sample nearest the pixel's centre. The cost grows about as n^2.
+    int supersample = 1;
 
     /// Throws noctua::Error naming the bad field.
     void Validate() const;
@@ -161,12 +166,15 @@ class Renderer {
 
  private:
   struct Gl;
+  /// Whether the GL image is resampled into frame_ (a distorting lens or supersampling).
+  [[nodiscard]] bool Resamples() const { return camera_.distorted() || options_.supersample > 1; }
+
   Scenario scenario_;
   GlContext& context_;
   Options options_;
   Camera camera_;
-  /// The pinhole camera the GL pass renders through: camera_ itself, or, for a distorting lens,
-  /// a larger pinhole image resampled into frame_.
+  /// The pinhole camera the GL pass renders through: camera_ itself, or, for a distorting lens
+  /// or supersampling, a larger (or finer) pinhole image resampled into frame_.
   Camera render_camera_;
   /// For a distorting lens: per sensor pixel, the four pinhole pixels around where its ray falls
   /// and their bilinear weights (for the illuminance), and the nearest one (depth, object id).
@@ -176,6 +184,10 @@ class Renderer {
     uint32_t nearest = 0;
   };
   std::vector<Resample> resample_;
+  /// With supersampling: per sensor pixel, the pinhole pixels of its n x n samples (n^2 entries
+  /// per pixel, in pixel order), averaged for the illuminance; resample_'s nearest gives depth
+  /// and object id.
+  std::vector<uint32_t> box_;
   Frame pinhole_frame_;
   std::unique_ptr<Gl> gl_;
   Frame frame_;

@@ -50,7 +50,7 @@ TEST(ResolveSensorTest, OverridesReachTheirFields) {
   const SensorConfig c = ResolveSensor(FromText(R"(sensor:
   preset: ideal
   emulator: {threshold_on: 0.3, low_pass: true, noise: {hot_pixels: 2, shot_rate_hz: 7}}
-  sampling: {max_rate_hz: 500, max_flow_px: 0.5, ground_truth_hz: 50}
+  sampling: {max_rate_hz: 500, max_flow_px: 0.5, ground_truth_hz: 50, supersample: 2}
   aps: {enabled: false, exposure_s: 0.01}
 )"));
   EXPECT_EQ(c.preset, "ideal");
@@ -62,6 +62,7 @@ TEST(ResolveSensorTest, OverridesReachTheirFields) {
   EXPECT_EQ(c.sampling.max_rate_hz, 500.0);
   EXPECT_EQ(c.sampling.max_flow_px, 0.5);
   EXPECT_EQ(c.ground_truth_hz, 50.0);
+  EXPECT_EQ(c.supersample, 2);
   EXPECT_FALSE(c.aps_enabled);
   EXPECT_EQ(c.aps.exposure_s, 0.01);
 }
@@ -84,6 +85,12 @@ TEST(ResolveSensorTest, ErrorsNameTheValueAndItsPosition) {
   const std::string rates = ErrorOf("sensor:\n  sampling: {min_rate_hz: 100, max_rate_hz: 50}\n");
   EXPECT_EQ(rates.rfind("t.yaml:4:45: sensor.sampling.max_rate_hz: expected a rate >= ", 0), 0u)
       << rates;
+  const std::string supersample = ErrorOf("sensor:\n  sampling: {supersample: 5}\n");
+  EXPECT_EQ(supersample,
+            "t.yaml:4:27: sensor.sampling.supersample: expected an integer 1 to 4, got 5")
+      << supersample;
+  EXPECT_EQ(ErrorOf("sensor:\n  sampling: {supersample: 1.5}\n"),
+            "t.yaml:4:27: sensor.sampling.supersample: expected an integer, got 1.5");
   const std::string exposure = ErrorOf("sensor:\n  aps: {exposure_s: 0.5}\n");
   EXPECT_EQ(exposure.rfind("t.yaml:4:21: sensor.aps.exposure_s: must be > 0 and <= 1 / ", 0), 0u)
       << exposure;

@@ -893,6 +893,77 @@ TEST(RendererTest, ADistortingLensShowsObjectsWhereProjectPutsThem) {
   EXPECT_GT(std::abs(pin_u1 - lens_u1), 2.0);
 }
 
+// Supersampling 2 x 2 renders the image of a camera with pixels half the size and averages
+// each block of four: the lit street with a pedestrian, its shadow and lane markings, rendered
+// through the finer camera itself, gives each pixel's illuminance as the mean of its block (the
+// same GL pass, so to float rounding) and its depth and object id as the block's sample below
+// and right of the centre. With distortion, each of the four samples comes from where the lens
+// maps its cell's centre: the image holds the pedestrian where the pinhole-resampled one does.
+TEST(RendererTest, SupersampledPixelsAreTheMeansOfTheirFinerBlocks) {
+  NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  Scenario s = LitStreet(Headlights::kLowBeam);
+  s.actors.push_back(Pedestrian(9.0, 0.5));
+  s.actors.back().albedo = 0.5;
+  World world(s);
+  for (int i = 0; i < 200; ++i) world.Step();
+  const std::vector<std::vector<BodyPart>> parts = {world.Parts(0)};
+  const Eigen::Isometry3d ego = world.ego().pose;
+  Renderer::Options two;
+  two.supersample = 2;
+  Renderer supersampled(s, *context, two);
+  const Frame a = supersampled.Render(ego, parts);
+  Scenario fine = s;
+  fine.ego.camera.width_px = 480;
+  fine.ego.camera.height_px = 360;
+  fine.ego.camera.pixel_pitch_m = s.ego.camera.pixel_pitch_m / 2.0;
+  Renderer finer(fine, *context);
+  const Frame b = finer.Render(ego, parts);
+  Renderer plain(s, *context);
+  const Frame c = plain.Render(ego, parts);
+  ASSERT_EQ(a.width, 240);
+  ASSERT_EQ(a.height, 180);
+  ASSERT_EQ(b.width, 480);
+  double worst = 0.0;
+  int differs_from_centre_sampling = 0;
+  for (int y = 0; y < 180; ++y) {
+    for (int x = 0; x < 240; ++x) {
+      const std::size_t i = a.Index(x, y);
+      const float sum = b.lux[b.Index(2 * x, 2 * y)] + b.lux[b.Index(2 * x + 1, 2 * y)] +
+                        b.lux[b.Index(2 * x, 2 * y + 1)] + b.lux[b.Index(2 * x + 1, 2 * y + 1)];
+      const double mean = 0.25 * static_cast<double>(sum);
+      worst = std::max(worst, std::abs(static_cast<double>(a.lux[i]) - mean) / (mean + 1e-6));
+      EXPECT_EQ(a.object[i], b.object[b.Index(2 * x + 1, 2 * y + 1)]) << x << "," << y;
+      EXPECT_EQ(a.depth_m[i], b.depth_m[b.Index(2 * x + 1, 2 * y + 1)]) << x << "," << y;
+      if (std::abs(a.lux[i] - c.lux[i]) > 0.05f * (c.lux[i] + 0.01f))
+        ++differs_from_centre_sampling;
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+  // The area mean differs from the centre's point sample where the image varies within a pixel
+  // (edges, texture), but not at most pixels.
+  EXPECT_GT(differs_from_centre_sampling, 50);
+  EXPECT_LT(differs_from_centre_sampling, 240 * 180 / 4);
+
+  Scenario lens = s;
+  lens.ego.camera.distortion = {-0.35, 0.0, 0.0, 0.0, 0.0};
+  Renderer lens_plain(lens, *context);
+  Renderer lens_supersampled(lens, *context, two);
+  const Frame d = lens_plain.Render(ego, parts);
+  const Frame e = lens_supersampled.Render(ego, parts);
+  int ped_plain = 0;
+  int ped_both = 0;
+  for (std::size_t i = 0; i < d.object.size(); ++i) {
+    if (d.object[i] != 1u) continue;
+    ++ped_plain;
+    if (e.object[i] == 1u) ++ped_both;
+  }
+  ASSERT_GT(ped_plain, 100);
+  EXPECT_GT(ped_both, 0.9 * ped_plain);
+  Renderer::Options five;
+  five.supersample = 5;
+  EXPECT_THROW(Renderer(s, *context, five), Error);
+}
+
 Scenario Night() {
   Scenario s;
   s.id = "renderer_test";
