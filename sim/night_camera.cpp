@@ -21,7 +21,7 @@ constexpr double kGaitFactor = 3.0;
 constexpr double kMinRateHz = 0.1;
 constexpr double kMaxRateHz = 1e5;
 /// Largest samples per pixel along each axis (Renderer::Options::supersample).
-constexpr int kMaxSupersample = 4;
+constexpr int kMaxSupersample = 8;
 
 /// The overridable fields of a SensorConfig, by dotted name.
 class SensorFields {
@@ -146,10 +146,13 @@ void CheckSampling(const SensorConfig& c) {
 }
 
 AdaptiveSampling DefaultRenderSampling() {
+  // Chosen against area-sampled renders (supersample 4, 4 kHz): finer settings than these bring
+  // point-sampled events no closer to them (results/README.md, "Area sampling and the sampling
+  // defaults").
   AdaptiveSampling s;
-  s.threshold_fraction = 0.5;
+  s.threshold_fraction = 1.0;
   s.min_rate_hz = 50.0;
-  s.max_rate_hz = 1000.0;
+  s.max_rate_hz = 500.0;
   s.max_flow_px = 2.0;
   return s;
 }

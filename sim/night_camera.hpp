@@ -53,14 +53,15 @@ struct SensorConfig {
   EventEmulator::Params events;
   AdaptiveSampling sampling;
   double ground_truth_hz = 100.0;  ///< Ground-truth rows per second (each gets a sample).
-  /// Renderer::Options::supersample: n x n samples over each pixel's area (1 .. 4).
+  /// Renderer::Options::supersample: n x n samples over each pixel's area (1 .. 8).
   int supersample = 1;
   bool aps_enabled = true;  ///< Conventional frames beside the events.
   ApsCamera::Params aps;
 };
 
-/// The sampling defaults of a rendered run: adaptive between 50 Hz and 1 kHz, edges moving at
-/// most 2 px between samples.
+/// The sampling defaults of a rendered run: adaptive between 50 and 500 Hz, no pixel changing by
+/// more than a threshold but where an edge jumps across it, edges moving at most 2 px between
+/// samples.
 [[nodiscard]] AdaptiveSampling DefaultRenderSampling();
 
 /// Applies the scenario's `sensor` section: the preset, then every override (names as in

@@ -17,7 +17,7 @@ namespace {
 
 constexpr int kMaxLamps = 64;
 /// Largest Options::supersample.
-constexpr int kMaxSupersample = 4;
+constexpr int kMaxSupersample = 8;
 // Surface kinds of the static scene: which program variant draws a surface and how it finds the
 // albedo (see Variant).
 constexpr float kPlain = 0.0f;     // The vertex albedo as it is.

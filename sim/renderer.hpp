@@ -125,7 +125,7 @@ class Renderer {
     double near_m = 0.1;  ///< Clip planes.
     double far_m = 1000.0;
     int max_street_lamps = 64;  ///< The nearest ones to the camera light each frame (1 .. 64).
-    /// Samples per pixel along each axis (1 .. 4): with n > 1 the scene is rendered at n x n
+    /// Samples per pixel along each axis (1 .. 8): with n > 1 the scene is rendered at n x n
     /// points spread evenly over each pixel's area and a pixel's illuminance is their mean, as a
     /// photodiode integrates its area (an edge crossing it ramps instead of stepping); depth and
     /// object id stay those at the sample nearest the pixel's centre. The cost grows about as n^2.
@@ -160,6 +160,7 @@ class Renderer {
   /// Where the last frame looked the headlight shadow maps up (Options::shadow_window), in
   /// pixels of the rendered image with rows counted from the bottom, as GL counts them: x, y,
   /// width, height; empty when it looked up none, the whole image when it could not bound them.
+  /// (With supersampling or a distorting lens the rendered image is larger than the frame.)
   [[nodiscard]] std::array<int, 4> shadow_window() const { return shadow_window_; }
   /// How often the headlight cache was filled (Options::ground_headlight_cache).
   [[nodiscard]] int64_t headlight_cache_passes() const;

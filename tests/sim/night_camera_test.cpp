@@ -85,9 +85,9 @@ TEST(ResolveSensorTest, ErrorsNameTheValueAndItsPosition) {
   const std::string rates = ErrorOf("sensor:\n  sampling: {min_rate_hz: 100, max_rate_hz: 50}\n");
   EXPECT_EQ(rates.rfind("t.yaml:4:45: sensor.sampling.max_rate_hz: expected a rate >= ", 0), 0u)
       << rates;
-  const std::string supersample = ErrorOf("sensor:\n  sampling: {supersample: 5}\n");
+  const std::string supersample = ErrorOf("sensor:\n  sampling: {supersample: 9}\n");
   EXPECT_EQ(supersample,
-            "t.yaml:4:27: sensor.sampling.supersample: expected an integer 1 to 4, got 5")
+            "t.yaml:4:27: sensor.sampling.supersample: expected an integer 1 to 8, got 9")
       << supersample;
   EXPECT_EQ(ErrorOf("sensor:\n  sampling: {supersample: 1.5}\n"),
             "t.yaml:4:27: sensor.sampling.supersample: expected an integer, got 1.5");
@@ -361,9 +361,10 @@ TEST_F(NightCameraTest, GroundTruthBetweenStepsHoldsTheInterpolatedWorld) {
 }
 
 TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
-  // At 50 km/h with a hundredth of a threshold (0.0025 log units) allowed per interval, the road's
-  // texture changes by more than that in every 1 ms interval: the 1 kHz cap holds the rate and
-  // nearly every interval is over the fraction; with the default half threshold only some are.
+  // At 50 km/h with a hundredth of a threshold (0.0025 log units) allowed per interval and at
+  // most 1 kHz, the road's texture changes by more than that in every 1 ms interval: the cap
+  // holds the rate and nearly every interval is over the fraction; with the default threshold
+  // (and 500 Hz) only some are.
   auto run = [&](const std::string& sampling) {
     const Scenario s = StandingPedestrian(
         50.0, "sensor: {aps: {enabled: false}, sampling: {ground_truth_hz: 10" + sampling + "}}\n");
@@ -372,7 +373,7 @@ TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
     Drive(camera, world, 100);
     return camera.counters();
   };
-  const NightCameraCounters tight = run(", threshold_fraction: 0.01");
+  const NightCameraCounters tight = run(", threshold_fraction: 0.01, max_rate_hz: 1000");
   EXPECT_GE(tight.samples, 95u);
   EXPECT_GE(tight.samples_over_fraction, 90u);
   EXPECT_GE(tight.samples_at_max_rate, 90u);

@@ -959,9 +959,9 @@ TEST(RendererTest, SupersampledPixelsAreTheMeansOfTheirFinerBlocks) {
   }
   ASSERT_GT(ped_plain, 100);
   EXPECT_GT(ped_both, 0.9 * ped_plain);
-  Renderer::Options five;
-  five.supersample = 5;
-  EXPECT_THROW(Renderer(s, *context, five), Error);
+  Renderer::Options nine;
+  nine.supersample = 9;
+  EXPECT_THROW(Renderer(s, *context, nine), Error);
 }
 
 Scenario Night() {

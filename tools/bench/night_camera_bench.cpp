@@ -2,7 +2,8 @@
 // oracle braking, the first 3 s): the world, the renderer at adaptive times, the DAVIS-240
 // emulator with the davis240-night noise and the conventional frames, as the real-time factor
 // (simulated seconds per wall second), with the render rate and events per second beside it.
-// Cases: the sensor defaults, and two coarser samplings that trade accuracy for speed. The
+// Cases: the sensor defaults (one threshold, at most 500 Hz, 2 px), the finer sampling that was
+// the default before (half a threshold, at most 1 kHz), and a coarser one. The
 // baselines in the same process: the same run without the camera (BM_ClosedLoop/cpna_oracle)
 // and the emulator alone on ready images (BM_Emulator_Night_240x180_1kHz).
 
@@ -63,11 +64,11 @@ void BM_NightCamera_Cpna(benchmark::State& state, double threshold_fraction, dou
   state.SetLabel(std::string(sim::ToString(context->backend())) + ", " + context->renderer());
 }
 
-BENCHMARK_CAPTURE(BM_NightCamera_Cpna, defaults, 0.5, 1000.0, 2.0)
+BENCHMARK_CAPTURE(BM_NightCamera_Cpna, defaults, 1.0, 500.0, 2.0)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
-BENCHMARK_CAPTURE(BM_NightCamera_Cpna, fraction1_max500, 1.0, 500.0, 2.0)
+BENCHMARK_CAPTURE(BM_NightCamera_Cpna, fraction0 .5_max1000, 0.5, 1000.0, 2.0)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

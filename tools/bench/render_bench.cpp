@@ -3,7 +3,8 @@
 // rasterising on the calling thread (LP_NUM_THREADS=0, as `noctua render` does), as frames per
 // second. The street: low or high beam, the sixteen street lamps of a 400 m
 // road, two walking pedestrians and two parked cars; the ego drives at 50 km/h, 10 ms of physics
-// between frames (not timed), over the first 6 s of the run.
+// between frames (not timed), over the first 6 s of the run. One case samples each pixel at
+// 2 x 2 points (supersampling).
 
 #include <benchmark/benchmark.h>
 
@@ -19,22 +20,26 @@
 namespace noctua::bench {
 namespace {
 
-void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shadows) {
+void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shadows,
+                       int supersample = 1) {
   const sim::Scenario scenario = NightStreetScenario(beam, false);
   std::unique_ptr<sim::GlContext> context =
       sim::GlContext::Create(sim::GlBackend::kAuto, 240, 180, 0);
   auto world = std::make_unique<sim::World>(scenario);
   sim::Renderer::Options options;
   options.headlight_shadows = shadows;
+  options.supersample = supersample;
   sim::Renderer renderer(scenario, *context, options);
   // One frame before the clock starts: llvmpipe compiles each shader variant at its first draw
   // (about 1 s for all of them, once per machine with Mesa's shader cache; `noctua render`
   // counts it in its wall time). With shadows the first frame must look them up in a part of the
   // image only, so that it draws with every variant the drive uses.
   renderer.Render(*world);
+  // The rendered image's pixels, in which the shadow window is given.
+  const int rendered_pixels = 240 * 180 * supersample * supersample;
   const std::array<int, 4> first_window = renderer.shadow_window();
-  if (shadows &&
-      (first_window[2] * first_window[3] == 0 || first_window[2] * first_window[3] == 240 * 180)) {
+  if (shadows && (first_window[2] * first_window[3] == 0 ||
+                  first_window[2] * first_window[3] == rendered_pixels)) {
     state.SkipWithError("the first frame's shadow window is not a part of the image");
     return;
   }
@@ -50,7 +55,7 @@ void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shado
     const sim::Frame& frame = renderer.Render(*world);
     benchmark::DoNotOptimize(frame.lux.data());
     const std::array<int, 4> window = renderer.shadow_window();
-    window_share += window[2] * window[3] / (240.0 * 180.0);
+    window_share += window[2] * window[3] / static_cast<double>(rendered_pixels);
     ++frames;
   }
   // The share of the frames that filled the headlight cache again.
@@ -73,6 +78,10 @@ BENCHMARK_CAPTURE(RenderNightStreet, low_beam_no_shadows, sim::Headlights::kLowB
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK_CAPTURE(RenderNightStreet, high_beam, sim::Headlights::kHighBeam, true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+// Each pixel's area sampled at 2 x 2 points (Options::supersample), against low_beam.
+BENCHMARK_CAPTURE(RenderNightStreet, low_beam_supersample2, sim::Headlights::kLowBeam, true, 2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
