@@ -68,7 +68,7 @@ BENCHMARK_CAPTURE(BM_NightCamera_Cpna, defaults, 1.0, 500.0, 2.0)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
-BENCHMARK_CAPTURE(BM_NightCamera_Cpna, fraction0 .5_max1000, 0.5, 1000.0, 2.0)
+BENCHMARK_CAPTURE(BM_NightCamera_Cpna, half_threshold_max1000, 0.5, 1000.0, 2.0)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
