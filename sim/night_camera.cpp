@@ -20,8 +20,6 @@ constexpr double kGaitFactor = 3.0;
 /// Rates (Hz) the camera accepts for its sampling bounds and ground truth.
 constexpr double kMinRateHz = 0.1;
 constexpr double kMaxRateHz = 1e5;
-/// Largest samples per pixel along each axis (Renderer::Options::supersample).
-constexpr int kMaxSupersample = 8;
 
 /// The overridable fields of a SensorConfig, by dotted name.
 class SensorFields {
@@ -140,15 +138,17 @@ void CheckSampling(const SensorConfig& c) {
   check("sampling.min_rate_hz", c.sampling.min_rate_hz);
   check("sampling.max_rate_hz", c.sampling.max_rate_hz);
   check("sampling.ground_truth_hz", c.ground_truth_hz);
-  NOCTUA_THROW_UNLESS(c.supersample >= 1 && c.supersample <= kMaxSupersample,
+  NOCTUA_THROW_UNLESS(c.supersample >= 1 && c.supersample <= Renderer::kMaxSupersample,
                       "sampling.supersample: expected an integer 1 to "
-                          << kMaxSupersample << ", got " << c.supersample);
+                          << Renderer::kMaxSupersample << ", got " << c.supersample);
 }
 
 AdaptiveSampling DefaultRenderSampling() {
-  // Chosen against area-sampled renders (supersample 4, 4 kHz): finer settings than these bring
-  // point-sampled events no closer to them (results/README.md, "Area sampling and the sampling
-  // defaults").
+  // Chosen against area-sampled renders (supersample 4, 4 kHz) on CPNA: finer settings than
+  // these bring point-sampled events at most about 5 % closer to them per pixel, with a count
+  // further off (results/README.md, "Area sampling and the sampling defaults"). At one threshold
+  // the log bound never shortens an interval (a pixel that changed by a threshold or more counts
+  // as an edge's jump, which the motion bound covers); it only limits how fast intervals grow.
   AdaptiveSampling s;
   s.threshold_fraction = 1.0;
   s.min_rate_hz = 50.0;

@@ -59,9 +59,9 @@ struct SensorConfig {
   ApsCamera::Params aps;
 };
 
-/// The sampling defaults of a rendered run: adaptive between 50 and 500 Hz, no pixel changing by
-/// more than a threshold but where an edge jumps across it, edges moving at most 2 px between
-/// samples.
+/// The sampling defaults of a rendered run: adaptive between 50 and 500 Hz, at one threshold
+/// (the log bound then only limits how fast intervals grow: a pixel changing by a threshold or
+/// more counts as an edge's jump) and with image points moving at most 2 px between samples.
 [[nodiscard]] AdaptiveSampling DefaultRenderSampling();
 
 /// Applies the scenario's `sensor` section: the preset, then every override (names as in

@@ -16,8 +16,6 @@ namespace noctua::sim {
 namespace {
 
 constexpr int kMaxLamps = 64;
-/// Largest Options::supersample.
-constexpr int kMaxSupersample = 8;
 // Surface kinds of the static scene: which program variant draws a surface and how it finds the
 // albedo (see Variant).
 constexpr float kPlain = 0.0f;     // The vertex albedo as it is.
@@ -713,9 +711,9 @@ void Renderer::Options::Validate() const {
   NOCTUA_THROW_UNLESS(max_street_lamps >= 0 && max_street_lamps <= kMaxLamps,
                       "Renderer::Options.max_street_lamps: expected 0 to " << kMaxLamps << ", got "
                                                                            << max_street_lamps);
-  NOCTUA_THROW_UNLESS(supersample >= 1 && supersample <= kMaxSupersample,
-                      "Renderer::Options.supersample: expected 1 to " << kMaxSupersample << ", got "
-                                                                      << supersample);
+  NOCTUA_THROW_UNLESS(supersample >= 1 && supersample <= Renderer::kMaxSupersample,
+                      "Renderer::Options.supersample: expected 1 to " << Renderer::kMaxSupersample
+                                                                      << ", got " << supersample);
 }
 
 double HeadlightIntensityCd(Headlights beam, const Eigen::Vector3d& d) {

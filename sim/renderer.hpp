@@ -95,6 +95,9 @@ struct Frame {
 
 class Renderer {
  public:
+  /// Largest Options::supersample.
+  static constexpr int kMaxSupersample = 8;
+
   struct Options {
     double road_texture_amplitude = 0.2;  ///< Relative albedo variation of the asphalt.
     double pavement_albedo = 0.2;         ///< Pavement, kerb and verge.
@@ -125,10 +128,11 @@ class Renderer {
     double near_m = 0.1;  ///< Clip planes.
     double far_m = 1000.0;
     int max_street_lamps = 64;  ///< The nearest ones to the camera light each frame (1 .. 64).
-    /// Samples per pixel along each axis (1 .. 8): with n > 1 the scene is rendered at n x n
-    /// points spread evenly over each pixel's area and a pixel's illuminance is their mean, as a
-    /// photodiode integrates its area (an edge crossing it ramps instead of stepping); depth and
-    /// object id stay those at the sample nearest the pixel's centre. The cost grows about as n^2.
+    /// Samples per pixel along each axis (1 .. kMaxSupersample): with n > 1 the scene is
+    /// rendered at the centres of n x n cells of each pixel and a pixel's illuminance is their
+    /// mean, as a photodiode integrates its area (an edge crossing it ramps instead of stepping);
+    /// depth and object id are the centre cell's (for even n, of the cell below and right of
+    /// the centre, a 1 / (2n) px offset). The cost grows about as n^2.
     int supersample = 1;
 
     /// Throws noctua::Error naming the bad field.
@@ -177,8 +181,9 @@ class Renderer {
   /// The pinhole camera the GL pass renders through: camera_ itself, or, for a distorting lens
   /// or supersampling, a larger (or finer) pinhole image resampled into frame_.
   Camera render_camera_;
-  /// For a distorting lens: per sensor pixel, the four pinhole pixels around where its ray falls
-  /// and their bilinear weights (for the illuminance), and the nearest one (depth, object id).
+  /// When resampling: per sensor pixel, the four pinhole pixels around where its ray falls and
+  /// their bilinear weights (the illuminance through a distorting lens without supersampling),
+  /// and the one whose depth and object id it takes (the nearest, or the centre cell's).
   struct Resample {
     std::array<uint32_t, 4> index{};
     std::array<float, 4> weight{};

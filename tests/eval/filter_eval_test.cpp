@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/check.hpp"
 #include "core/io/event_reader.hpp"
 #include "tests/testing/io_helpers.hpp"
 
@@ -99,6 +100,39 @@ TEST(FilterRocTest, ALabelledRecordingIsScoredByItsLabelsAsRecordedAndWithNoiseA
   EXPECT_DOUBLE_EQ(recorded.points[1].fpr, 0.0);
   EXPECT_GT(recorded.points[1].tpr, 0.99);
   EXPECT_GT(recorded.auc, 0.99);
+}
+
+// Each recorded event keeps its own flag through the injection, found by its content (the
+// recorded events sit at t = 7 mod 10 us on column 0, which the injected noise, at whole
+// microseconds all over the sensor, may share only by chance: such a tie is skipped).
+TEST(FilterRocTest, InjectedNoiseKeepsEachRecordedEventsFlag) {
+  std::vector<Event> recorded;
+  std::vector<uint8_t> flag;
+  for (int i = 0; i < 3000; ++i) {
+    recorded.push_back({10 * i + 7, 0, static_cast<uint16_t>(i % kRes.height), (i % 3) == 0});
+    flag.push_back(static_cast<uint8_t>((i * 7919) % 5 < 2 ? 0 : 1));  // 2 of 5 noise
+  }
+  const synth::LabeledEvents mixed = InjectIntoLabelled(recorded, flag, kRes, 200.0, 3);
+  ASSERT_EQ(mixed.events.size(), mixed.is_signal.size());
+  ASSERT_GT(mixed.events.size(), recorded.size() + 10'000);  // 200 Hz x 3072 px x 30 ms
+  std::size_t k = 0;
+  uint64_t checked = 0;
+  uint64_t marked = 0;
+  for (std::size_t i = 0; i < mixed.events.size(); ++i) {
+    marked += mixed.is_signal[i];
+    const Event& e = mixed.events[i];
+    if (k < recorded.size() && e.t == recorded[k].t && e.x == recorded[k].x &&
+        e.y == recorded[k].y && e.on == recorded[k].on) {
+      EXPECT_EQ(mixed.is_signal[i], flag[k]) << "recorded event " << k;
+      ++k;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(k, recorded.size());
+  EXPECT_EQ(checked, recorded.size());
+  EXPECT_EQ(marked, static_cast<uint64_t>(std::count(flag.begin(), flag.end(), 1)));
+  const std::vector<uint8_t> short_flags(10, 1);
+  EXPECT_THROW(InjectIntoLabelled(recorded, short_flags, kRes, 1.0, 3), Error);
 }
 
 TEST(FilterRocTest, AnUnlabelledRecordingCountsEveryEventAsSignal) {

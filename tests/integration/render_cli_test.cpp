@@ -187,6 +187,24 @@ TEST_F(RenderCliTest, TextAndAedat4CarryTheSameEventsAsHdf5) {
   EXPECT_TRUE(io::ReadAllEvents(aedat / "events.aedat4") == h5);
 }
 
+// The sensor's supersampling reaches the renderer: summary.json says so and the events
+// differ from the centre-sampled run's (an edge now ramps across each pixel).
+TEST_F(RenderCliTest, SupersamplingReachesTheRenderer) {
+  ASSERT_EQ(run_->exit_code, 0) << run_->output;
+  const fs::path out = testing::FreshTempDir("render-supersample");
+  const auto run = Noctua(ShortCpna(out, "--set sensor.sampling.supersample=2"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json plain = nlohmann::json::parse(Slurp(*h5_ / "summary.json"));
+  const nlohmann::json area = nlohmann::json::parse(Slurp(out / "summary.json"));
+  EXPECT_EQ(plain["sensor"]["sampling"]["supersample"], 1);
+  EXPECT_EQ(area["sensor"]["sampling"]["supersample"], 2);
+  const std::vector<Event> a = io::ReadAllEvents(*h5_ / "events.h5");
+  const std::vector<Event> b = io::ReadAllEvents(out / "events.h5");
+  EXPECT_FALSE(a.empty());
+  EXPECT_FALSE(b.empty());
+  EXPECT_FALSE(a == b);
+}
+
 TEST(RenderCliOutputs, ARunReplacesTheFolderOfAnEarlierOneWhole) {
   const fs::path out = testing::FreshTempDir("render-replace");
   ASSERT_EQ(Noctua(ShortCpna(out, "--set sensor.aps.enabled=false")).exit_code, 0);

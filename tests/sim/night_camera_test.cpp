@@ -43,6 +43,12 @@ TEST(ResolveSensorTest, DefaultsAreTheNightPresetAndTheRenderSampling) {
   EXPECT_EQ(c.events.threshold_on, night.threshold_on);
   EXPECT_EQ(c.events.noise.shot_rate_hz, night.noise.shot_rate_hz);
   EXPECT_EQ(c.sampling.max_rate_hz, DefaultRenderSampling().max_rate_hz);
+  // The documented defaults (scenarios/README.md).
+  EXPECT_EQ(c.sampling.threshold_fraction, 1.0);
+  EXPECT_EQ(c.sampling.min_rate_hz, 50.0);
+  EXPECT_EQ(c.sampling.max_rate_hz, 500.0);
+  EXPECT_EQ(c.sampling.max_flow_px, 2.0);
+  EXPECT_EQ(c.supersample, 1);
   EXPECT_TRUE(c.aps_enabled);
 }
 
@@ -363,8 +369,9 @@ TEST_F(NightCameraTest, GroundTruthBetweenStepsHoldsTheInterpolatedWorld) {
 TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
   // At 50 km/h with a hundredth of a threshold (0.0025 log units) allowed per interval and at
   // most 1 kHz, the road's texture changes by more than that in every 1 ms interval: the cap
-  // holds the rate and nearly every interval is over the fraction; with the default threshold
-  // (and 500 Hz) only some are.
+  // holds the rate and nearly every interval is over the fraction; with half a threshold only
+  // some are, and with the default whole threshold none can be (a change of a threshold or more
+  // counts as an edge's jump).
   auto run = [&](const std::string& sampling) {
     const Scenario s = StandingPedestrian(
         50.0, "sensor: {aps: {enabled: false}, sampling: {ground_truth_hz: 10" + sampling + "}}\n");
@@ -377,11 +384,13 @@ TEST_F(NightCameraTest, IntervalsOverTheFractionAreCounted) {
   EXPECT_GE(tight.samples, 95u);
   EXPECT_GE(tight.samples_over_fraction, 90u);
   EXPECT_GE(tight.samples_at_max_rate, 90u);
-  const NightCameraCounters loose = run("");
+  const NightCameraCounters loose = run(", threshold_fraction: 0.5, max_rate_hz: 1000");
+  EXPECT_GT(loose.samples_over_fraction, 0u);
   EXPECT_LT(static_cast<double>(loose.samples_over_fraction),
             0.8 * static_cast<double>(loose.samples));
   EXPECT_LT(loose.samples_over_fraction, tight.samples_over_fraction);
   EXPECT_LT(loose.samples, tight.samples);
+  EXPECT_EQ(run("").samples_over_fraction, 0u);
 }
 
 TEST_F(NightCameraTest, AMovingCarSamplesFasterAndItsEventsAreReproducible) {
@@ -403,7 +412,7 @@ TEST_F(NightCameraTest, AMovingCarSamplesFasterAndItsEventsAreReproducible) {
   const std::vector<Event> a = run(3, &c);
   EXPECT_FALSE(a.empty());
   // 50 km/h: the road below the camera moves hundreds of pixels per second, so the bounds set
-  // intervals far below 1 / min_rate_hz (20 ms), but mostly above 1 / max_rate_hz (1 ms): the
+  // intervals far below 1 / min_rate_hz (20 ms), but mostly above 1 / max_rate_hz (2 ms): the
   // filtered signal still settling after a step needs no samples.
   EXPECT_GT(c.samples, 40u);
   // No interval shorter than 1 / max_rate_hz but one before a ground-truth time, at least half

@@ -64,7 +64,9 @@ void BM_NightCamera_Cpna(benchmark::State& state, double threshold_fraction, dou
   state.SetLabel(std::string(sim::ToString(context->backend())) + ", " + context->renderer());
 }
 
-BENCHMARK_CAPTURE(BM_NightCamera_Cpna, defaults, 1.0, 500.0, 2.0)
+BENCHMARK_CAPTURE(BM_NightCamera_Cpna, defaults, sim::DefaultRenderSampling().threshold_fraction,
+                  sim::DefaultRenderSampling().max_rate_hz,
+                  sim::DefaultRenderSampling().max_flow_px)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

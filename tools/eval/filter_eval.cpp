@@ -28,6 +28,21 @@ std::vector<CorrelationFilter::Params> FilterRocOptions::DefaultFilters() {
   return filters;
 }
 
+synth::LabeledEvents InjectIntoLabelled(std::span<const Event> recorded,
+                                        std::span<const uint8_t> recorded_signal,
+                                        Resolution resolution, double rate_hz, uint64_t seed) {
+  NOCTUA_THROW_UNLESS(recorded_signal.size() == recorded.size(),
+                      "InjectIntoLabelled: " << recorded_signal.size() << " flags for "
+                                             << recorded.size() << " events");
+  synth::LabeledEvents mixed = synth::InjectShotNoise(recorded, resolution, rate_hz, seed);
+  // The merge keeps the recording's order, so its k-th event is the k-th one marked.
+  std::size_t k = 0;
+  for (uint8_t& is_signal : mixed.is_signal) {
+    if (is_signal != 0) is_signal = recorded_signal[k++];
+  }
+  return mixed;
+}
+
 std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
   std::vector<FilterCurve> curves;
   std::vector<uint8_t> keep;
@@ -58,12 +73,8 @@ std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
     for (double rate : asked) rates.push_back(rate);
     for (double rate : rates) {
       const uint64_t seed = DeriveSeed(options.seed, name + "@" + std::to_string(rate));
-      synth::LabeledEvents mixed = synth::InjectShotNoise(recorded, res, rate, seed);
-      // The merge keeps the recording's order, so its k-th event is the k-th one marked.
-      std::size_t k = 0;
-      for (uint8_t& is_signal : mixed.is_signal) {
-        if (is_signal != 0) is_signal = recorded_signal[k++];
-      }
+      const synth::LabeledEvents mixed =
+          InjectIntoLabelled(recorded, recorded_signal, res, rate, seed);
       const auto n_signal = static_cast<uint64_t>(
           std::count(mixed.is_signal.begin(), mixed.is_signal.end(), uint8_t{1}));
       const uint64_t n_noise = mixed.events.size() - n_signal;

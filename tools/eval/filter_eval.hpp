@@ -3,7 +3,7 @@
 /// filters swept over dt (and k), and ROC AUC and TPR at 5 % FPR per filter.
 ///
 /// The recording's own events are the signal and the injected events the noise: TPR is the
-/// fraction of recording events a filter keeps, FPR the fraction of injected events it keeps.
+/// fraction of signal events a filter keeps, FPR the fraction of noise events it keeps.
 /// Real recordings carry some sensor noise of their own, which counts as signal here, so a
 /// perfect AUC of 1 is out of reach by construction; every filter sees the same input.
 ///
@@ -13,10 +13,12 @@
 /// curve of rate 0, nothing injected). So a simulated run gives the ROC against the truth.
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "core/ba_filter.hpp"
+#include "core/synth/noise.hpp"
 #include "tools/eval/metrics.hpp"
 
 namespace noctua::eval {
@@ -47,6 +49,13 @@ struct FilterCurve {
   uint64_t own_noise_events = 0;  ///< The labelled recording's shot, leak and hot events.
   bool labelled = false;          ///< Whether the recording's labels set signal and noise.
 };
+
+/// Shot noise at rate_hz per pixel injected into a recording (synth::InjectShotNoise), each
+/// recorded event marked signal as recorded_signal says (one flag per recorded event, 1 for
+/// signal) and each injected one as noise.
+synth::LabeledEvents InjectIntoLabelled(std::span<const Event> recorded,
+                                        std::span<const uint8_t> recorded_signal,
+                                        Resolution resolution, double rate_hz, uint64_t seed);
 
 /// Runs every (recording, rate, filter) curve; deterministic for a given seed. Throws
 /// noctua::Error naming the file for an unreadable recording or a labelled one whose label

@@ -125,8 +125,9 @@ void AddFilterEval(CLI::App& parent) {
                      ") injected into the recordings; a recording's own events are the signal";
     md += any_labelled ? ", except in a file that labels its events (a simulated run): there its "
                          "events labelled signal are the signal and its shot, leak and hot events "
-                         "count as noise beside the injected ones, and it is also scored as "
-                         "recorded, with nothing injected."
+                         "count as noise beside the injected ones, and one with such noise is also "
+                         "scored as recorded, with nothing injected. The means over recordings "
+                         "take the labelled and unlabelled ones together."
                        : ".";
     md += " Each filter is swept over dt = 0.1 ms .. 1 s.\n\n## Mean over recordings\n\n" +
           eval::FilterRocSummaryMarkdown(curves) + "\n## Per recording\n" +
