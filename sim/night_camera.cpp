@@ -373,14 +373,12 @@ void NightCamera::Sample(const EgoState& ego, std::span<const ActorState> actors
     ++(by_flow <= by_log ? counters_.samples_by_flow : counters_.samples_by_log);
   }
   const int64_t interval_ns = std::max<int64_t>(1, std::llround(interval * kNsPerS));
-  // Never later than the next ground-truth time (which gets a sample). A sample due less than
-  // 1 / max_rate_hz before that time comes earlier instead of just before it: 1 / max_rate_hz
-  // before it, or half-way there when that is sooner than 1 / max_rate_hz from now.
-  const int64_t shortest_ns = std::llround(kNsPerS / s.max_rate_hz);
-  next_sample_ns_ = std::min(t_ns + interval_ns, next_truth_ns_);
-  if (next_sample_ns_ < next_truth_ns_ && next_truth_ns_ - next_sample_ns_ < shortest_ns) {
-    next_sample_ns_ = std::max(next_truth_ns_ - shortest_ns, t_ns + (next_truth_ns_ - t_ns) / 2);
-  }
+  // Never later than the next ground-truth time (which gets a sample): the time left to it is
+  // cut into the fewest equal parts no longer than the interval, and the next sample comes after
+  // the first, so that no short interval is left just before the ground-truth time.
+  const int64_t remaining_ns = next_truth_ns_ - t_ns;
+  const int64_t parts = (remaining_ns + interval_ns - 1) / interval_ns;
+  next_sample_ns_ = parts <= 1 ? next_truth_ns_ : t_ns + remaining_ns / parts;
   if (last_sample_ns_ >= 0) {
     const double dt = static_cast<double>(t_ns - last_sample_ns_) / kNsPerS;
     counters_.min_interval_s = counters_.samples == 1 ? dt : std::min(counters_.min_interval_s, dt);

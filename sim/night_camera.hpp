@@ -10,11 +10,12 @@
 /// state, so that the events cover the whole run. After each sample the next one is due after
 ///   min(threshold_fraction * threshold * dt / smooth_change, max_flow_px / max_flow),
 /// clamped to [1 / max_rate_hz, 1 / min_rate_hz], and never later than the next ground-truth
-/// time; one that would fall less than 1 / max_rate_hz before that time comes earlier, at
-/// 1 / max_rate_hz before it or half-way there, whichever is later. So no interval is longer than
-/// the bounds ask (but for the 1 us a due time may move to a step), and none is shorter than
-/// 1 / max_rate_hz but the one or two before a ground-truth time (at least half that, or half
-/// the ground-truth period where that is shorter) and the one ending at the run's last state.
+/// time: the time left to it is cut into the fewest equal parts no longer than that interval and
+/// the next sample comes after the first part. So no interval is longer than the bounds ask (but
+/// for the 1 us a due time may move to a step), and none is shorter than half of 1 / max_rate_hz
+/// (or the ground-truth period where that is shorter) but the one ending at the run's last
+/// state: a part is more than half the interval, and what is left after a part is at least a
+/// part.
 /// smooth_change is the emulator's largest change of the input log intensity over the last
 /// interval dt among the pixels that changed by less than a threshold
 /// (EventEmulator::last_smooth_change): the log criterion of the sensor model. A moving edge makes

@@ -302,6 +302,26 @@ TEST_F(NightCameraTest, AnIntervalBetweenStepsEndsAtItsDueTime) {
   EXPECT_TRUE(events.empty());
 }
 
+TEST_F(NightCameraTest, TheTimeToAGroundTruthTimeIsCutIntoEqualIntervals) {
+  // Nothing moves and 1 / min_rate_hz = 4 ms, with ground truth every 10 ms: each 10 ms is cut
+  // into three equal intervals of 3.33 ms (not 4, 4 and a short 2), 3 samples per 10 ms.
+  const Scenario s = StandingPedestrian(
+      0.0,
+      "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 100, "
+      "min_rate_hz: 250}}\n");
+  NightCamera camera(s, *context_, ResolveSensor(s), 1);
+  World world(s);
+  Drive(camera, world, 100, true);
+  EXPECT_EQ(camera.counters().samples, 31u);  // 0 ms, then 3 per 10 ms up to 100 ms
+  EXPECT_NEAR(camera.counters().min_interval_s, 0.01 / 3.0, 1e-8);
+  EXPECT_NEAR(camera.counters().max_interval_s, 0.01 / 3.0, 1e-8);
+  std::vector<GroundTruthRow> truth;
+  camera.TakeGroundTruth(truth);
+  ASSERT_EQ(truth.size(), 11u);
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    EXPECT_EQ(truth[i].t_us, 10'000 * static_cast<int64_t>(i));
+}
+
 TEST_F(NightCameraTest, AMaximumRateAboveTheStepRateSamplesBetweenSteps) {
   // min_rate_hz = max_rate_hz = 4 kHz on a 1 ms step: four samples a step, 0.25 ms apart.
   const Scenario s = StandingPedestrian(
