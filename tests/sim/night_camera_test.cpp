@@ -435,8 +435,8 @@ TEST_F(NightCameraTest, AMovingCarSamplesFasterAndItsEventsAreReproducible) {
   // intervals far below 1 / min_rate_hz (20 ms), but mostly above 1 / max_rate_hz (2 ms): the
   // filtered signal still settling after a step needs no samples.
   EXPECT_GT(c.samples, 40u);
-  // No interval shorter than 1 / max_rate_hz but one before a ground-truth time, at least half
-  // that.
+  // No interval shorter than half of 1 / max_rate_hz (the time to a ground-truth time is cut
+  // into equal parts, each more than half the interval the bounds ask).
   EXPECT_GE(c.min_interval_s, 0.5 / config.sampling.max_rate_hz - 1e-9);
   EXPECT_LT(c.max_interval_s, 0.01);
   EXPECT_GT(c.samples_by_flow + c.samples_by_log, c.samples / 2);
