@@ -145,7 +145,7 @@ void CheckSampling(const SensorConfig& c) {
 
 AdaptiveSampling DefaultRenderSampling() {
   // Chosen against area-sampled renders (supersample 4, 4 kHz) on CPNA: finer settings than
-  // these bring point-sampled events at most about 5 % closer to them per pixel, with a count
+  // these bring point-sampled events at most about 7 % closer to them per pixel, with a count
   // further off (results/README.md, "Area sampling and the sampling defaults"). At one threshold
   // the log bound never shortens an interval (a pixel that changed by a threshold or more counts
   // as an edge's jump, which the motion bound covers); it only limits how fast intervals grow.
@@ -376,8 +376,10 @@ void NightCamera::Sample(const EgoState& ego, std::span<const ActorState> actors
   // Never later than the next ground-truth time (which gets a sample): the time left to it is
   // cut into the fewest equal parts no longer than the interval, and the next sample comes after
   // the first, so that no short interval is left just before the ground-truth time.
+  // (A sample moved up to 1 us early to a step adds no part: remaining_ns > kTimeToleranceNs.)
   const int64_t remaining_ns = next_truth_ns_ - t_ns;
-  const int64_t parts = (remaining_ns + interval_ns - 1) / interval_ns;
+  const int64_t parts =
+      std::max<int64_t>(1, (remaining_ns - kTimeToleranceNs + interval_ns - 1) / interval_ns);
   next_sample_ns_ = parts <= 1 ? next_truth_ns_ : t_ns + remaining_ns / parts;
   if (last_sample_ns_ >= 0) {
     const double dt = static_cast<double>(t_ns - last_sample_ns_) / kNsPerS;

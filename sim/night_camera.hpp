@@ -11,11 +11,10 @@
 ///   min(threshold_fraction * threshold * dt / smooth_change, max_flow_px / max_flow),
 /// clamped to [1 / max_rate_hz, 1 / min_rate_hz], and never later than the next ground-truth
 /// time: the time left to it is cut into the fewest equal parts no longer than that interval and
-/// the next sample comes after the first part. So no interval is longer than the bounds ask (but
-/// for the 1 us a due time may move to a step), and none is shorter than half of 1 / max_rate_hz
-/// (or the ground-truth period where that is shorter) but the one ending at the run's last
-/// state: a part is more than half the interval, and what is left after a part is at least a
-/// part.
+/// the next sample comes after the first part. So, to within the 1 us a due time may move to a
+/// step, no interval is longer than the bounds ask, and none is shorter than the lesser of half
+/// of 1 / max_rate_hz and 1 / ground_truth_hz but the one ending at the run's last state: a part
+/// is at least half the interval, and what is left after a part is at least a part.
 /// smooth_change is the emulator's largest change of the input log intensity over the last
 /// interval dt among the pixels that changed by less than a threshold
 /// (EventEmulator::last_smooth_change): the log criterion of the sensor model. A moving edge makes
@@ -141,9 +140,11 @@ struct GroundTruthRow {
 
 struct NightCameraCounters {
   uint64_t samples = 0;
-  uint64_t samples_at_max_rate = 0;  ///< Intervals the max_rate_hz bound cut short.
-  uint64_t samples_by_flow = 0;      ///< Intervals the motion bound chose.
-  uint64_t samples_by_log = 0;       ///< Intervals the log-change bound chose.
+  // Which bound asked for each interval, before the cut to the next ground-truth time (which
+  // sets most intervals when they are a few times shorter than its period).
+  uint64_t samples_at_max_rate = 0;  ///< The bounds asked for less than 1 / max_rate_hz.
+  uint64_t samples_by_flow = 0;      ///< The motion bound asked for the interval.
+  uint64_t samples_by_log = 0;       ///< The log-change bound asked for the interval.
   /// Intervals over which some pixel's input log intensity changed by more than
   /// threshold_fraction of a threshold (but less than a whole one: EventEmulator::
   /// last_smooth_change): the first interval (which nothing predicted), one whose change the

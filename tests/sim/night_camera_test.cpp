@@ -320,6 +320,18 @@ TEST_F(NightCameraTest, TheTimeToAGroundTruthTimeIsCutIntoEqualIntervals) {
   ASSERT_EQ(truth.size(), 11u);
   for (std::size_t i = 0; i < truth.size(); ++i)
     EXPECT_EQ(truth[i].t_us, 10'000 * static_cast<int64_t>(i));
+
+  // 1 / min_rate_hz = 5.1 ms: two intervals of 5 ms (not 5.1 and 4.9).
+  const Scenario s2 = StandingPedestrian(
+      0.0,
+      "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 100, "
+      "min_rate_hz: 196.07843137254903}}\n");
+  NightCamera camera2(s2, *context_, ResolveSensor(s2), 1);
+  World world2(s2);
+  Drive(camera2, world2, 100, true);
+  EXPECT_EQ(camera2.counters().samples, 21u);
+  EXPECT_NEAR(camera2.counters().min_interval_s, 0.005, 1e-8);
+  EXPECT_NEAR(camera2.counters().max_interval_s, 0.005, 1e-8);
 }
 
 TEST_F(NightCameraTest, AMaximumRateAboveTheStepRateSamplesBetweenSteps) {
