@@ -303,35 +303,37 @@ TEST_F(NightCameraTest, AnIntervalBetweenStepsEndsAtItsDueTime) {
 }
 
 TEST_F(NightCameraTest, TheTimeToAGroundTruthTimeIsCutIntoEqualIntervals) {
-  // Nothing moves and 1 / min_rate_hz = 4 ms, with ground truth every 10 ms: each 10 ms is cut
-  // into three equal intervals of 3.33 ms (not 4, 4 and a short 2), 3 samples per 10 ms.
-  const Scenario s = StandingPedestrian(
-      0.0,
-      "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 100, "
-      "min_rate_hz: 250}}\n");
-  NightCamera camera(s, *context_, ResolveSensor(s), 1);
-  World world(s);
-  Drive(camera, world, 100, true);
-  EXPECT_EQ(camera.counters().samples, 31u);  // 0 ms, then 3 per 10 ms up to 100 ms
-  EXPECT_NEAR(camera.counters().min_interval_s, 0.01 / 3.0, 1e-8);
-  EXPECT_NEAR(camera.counters().max_interval_s, 0.01 / 3.0, 1e-8);
+  // Nothing moves, ground truth every 10 ms, 100 ms driven; the interval the bounds ask is
+  // 1 / min_rate_hz.
+  auto run = [&](const std::string& min_rate_hz, std::vector<GroundTruthRow>& truth) {
+    const Scenario s = StandingPedestrian(
+        0.0,
+        "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 100, "
+        "min_rate_hz: " +
+            min_rate_hz + "}}\n");
+    NightCamera camera(s, *context_, ResolveSensor(s), 1);
+    World world(s);
+    Drive(camera, world, 100, true);
+    camera.TakeGroundTruth(truth);
+    return camera.counters();
+  };
+  // 4 ms: each 10 ms is cut into three equal intervals of 3.33 ms (not 4, 4 and a short 2).
   std::vector<GroundTruthRow> truth;
-  camera.TakeGroundTruth(truth);
+  const NightCameraCounters thirds = run("250", truth);
+  EXPECT_EQ(thirds.samples, 31u);  // 0 ms, then 3 per 10 ms up to 100 ms
+  EXPECT_NEAR(thirds.min_interval_s, 0.01 / 3.0, 1e-8);
+  EXPECT_NEAR(thirds.max_interval_s, 0.01 / 3.0, 1e-8);
   ASSERT_EQ(truth.size(), 11u);
   for (std::size_t i = 0; i < truth.size(); ++i)
     EXPECT_EQ(truth[i].t_us, 10'000 * static_cast<int64_t>(i));
 
-  // 1 / min_rate_hz = 5.1 ms: two intervals of 5 ms (not 5.1 and 4.9).
-  const Scenario s2 = StandingPedestrian(
-      0.0,
-      "sensor: {preset: ideal, aps: {enabled: false}, sampling: {ground_truth_hz: 100, "
-      "min_rate_hz: 196.07843137254903}}\n");
-  NightCamera camera2(s2, *context_, ResolveSensor(s2), 1);
-  World world2(s2);
-  Drive(camera2, world2, 100, true);
-  EXPECT_EQ(camera2.counters().samples, 21u);
-  EXPECT_NEAR(camera2.counters().min_interval_s, 0.005, 1e-8);
-  EXPECT_NEAR(camera2.counters().max_interval_s, 0.005, 1e-8);
+  // 5.1 ms: two intervals of 5 ms (not 5.1 and 4.9).
+  truth.clear();
+  const NightCameraCounters halves = run("196.07843137254903", truth);
+  EXPECT_EQ(halves.samples, 21u);
+  EXPECT_NEAR(halves.min_interval_s, 0.005, 1e-8);
+  EXPECT_NEAR(halves.max_interval_s, 0.005, 1e-8);
+  EXPECT_EQ(truth.size(), 11u);
 }
 
 TEST_F(NightCameraTest, AMaximumRateAboveTheStepRateSamplesBetweenSteps) {
