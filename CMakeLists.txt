@@ -24,6 +24,10 @@ target_compile_options(noctua_warnings INTERFACE
   -Wold-style-cast -Woverloaded-virtual -Wnull-dereference -Wimplicit-fallthrough
   $<$<BOOL:${NOCTUA_WERROR}>:-Werror>)
 
+# No code here reads errno after a math function: without it GCC inlines sqrt (a single IEEE
+# instruction, the same value as the libm call) and vectorises the loops that take it.
+add_compile_options(-fno-math-errno)
+
 if(NOCTUA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

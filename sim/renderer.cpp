@@ -954,16 +954,40 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
     const int ny = static_cast<int>(std::ceil((gy1 - gy0) / dy)) + 1;
     const std::size_t layer_texels = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
     std::vector<float> texels(2 * layer_texels);
+    // lamp_light's sum for the normal +z, a row at a time with the lamps outside: the same
+    // operations in the same order for each texel, and an inner loop over texels that vectorises.
+    std::vector<double> row(static_cast<std::size_t>(nx));
     for (int layer = 0; layer < 2; ++layer) {
       const double z = layer == 0 ? 0.0 : kh;
       for (int j = 0; j < ny; ++j) {
         const double y = gy0 + j * dy;
-        for (int i = 0; i < nx; ++i) {
-          const double e = lamp_light({gx0 + i * dx, y, z}, Eigen::Vector3d::UnitZ());
-          texels[static_cast<std::size_t>(layer) * layer_texels +
-                 static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) +
-                 static_cast<std::size_t>(i)] = static_cast<float>(e);
+        std::fill(row.begin(), row.end(), 0.0);
+        for (const Eigen::Vector4d& lamp : gl_->lamps) {
+          const double lz = lamp.z() - z;
+          if (lz <= kLanternLevelM) continue;
+          const double ly = lamp.y() - y;
+          const double lamp_x = lamp.x();
+          const double intensity_cos = lamp.w() * lz;
+          // d2 = (lx^2 + ly^2) + lz^2 rounds to at least lz^2, so where lz^2 >= 1e-2 (every lamp
+          // above the ground by 0.1 m or more) lamp_light's max(d2, 1e-2) is d2 itself: that loop
+          // has no compare, and vectorises under GCC's default -ftrapping-math.
+          if (lz * lz >= 1e-2) {
+            for (int i = 0; i < nx; ++i) {
+              const double lx = lamp_x - (gx0 + i * dx);
+              const double d2 = lx * lx + ly * ly + lz * lz;
+              row[static_cast<std::size_t>(i)] += intensity_cos / (d2 * std::sqrt(d2));
+            }
+          } else {
+            for (int i = 0; i < nx; ++i) {
+              const double lx = lamp_x - (gx0 + i * dx);
+              const double d2 = std::max(lx * lx + ly * ly + lz * lz, 1e-2);
+              row[static_cast<std::size_t>(i)] += intensity_cos / (d2 * std::sqrt(d2));
+            }
+          }
         }
+        float* out = texels.data() + static_cast<std::size_t>(layer) * layer_texels +
+                     static_cast<std::size_t>(j) * static_cast<std::size_t>(nx);
+        for (int i = 0; i < nx; ++i) out[i] = static_cast<float>(row[static_cast<std::size_t>(i)]);
       }
     }
     gl.GenTextures(1, &gl_->lightmap_texture);
