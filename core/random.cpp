@@ -49,4 +49,24 @@ uint64_t Rng::Poisson(double mean) {
   return k;
 }
 
+const Ziggurat& Ziggurat::Get() {
+  static const Ziggurat table;
+  return table;
+}
+
+Ziggurat::Ziggurat() {
+  const double f_r = std::exp(-0.5 * kR * kR);
+  x_[0] = kArea / f_r;
+  f_[0] = 0.0;
+  x_[1] = kR;
+  f_[1] = f_r;
+  for (std::size_t i = 1; i + 1 < kLayers; ++i) {
+    const double f_next = f_[i] + kArea / x_[i];
+    f_[i + 1] = f_next;
+    x_[i + 1] = f_next < 1.0 ? std::sqrt(-2.0 * std::log(f_next)) : 0.0;
+  }
+  x_[kLayers] = 0.0;
+  f_[kLayers] = 1.0;
+}
+
 }  // namespace noctua

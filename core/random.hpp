@@ -5,6 +5,7 @@
 /// new component never shifts the numbers of the others. The distributions are the project's own
 /// code: the std distributions differ between standard libraries.
 
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <string_view>
@@ -99,5 +100,61 @@ class Rng {
   double spare_ = 0.0;
   bool has_spare_ = false;
 };
+
+/// A standard normal deviate by the ziggurat method (Marsaglia and Tsang, 2000) from one 64-bit
+/// draw in about 99 % of the calls, against a logarithm and a square root per pair for the polar
+/// method. Under f(x) = exp(-x^2 / 2) lie kLayers strips of equal area kArea: strip i is
+/// [0, x[i]] x [f(x[i]), f(x[i + 1])], with x[1] = kR, x[i + 1] = f^-1(f(x[i]) + kArea / x[i]),
+/// x[kLayers] = 0; the base strip 0 (below f(kR), with the tail beyond kR) has the width
+/// x[0] = kArea / f(kR). A point x = U x[i] of a random strip is accepted at once when x <
+/// x[i + 1]; otherwise it lies in the strip's wedge (tested against f) or, for the base strip, in
+/// the tail (sampled by Marsaglia's exponential method).
+class Ziggurat {
+ public:
+  /// The one table (built at the first call).
+  static const Ziggurat& Get();
+
+  /// A deviate from rng: any generator with NextU64() and Uniform() (Rng, SplitMix64).
+  template <class Generator>
+  double operator()(Generator& rng) const {
+    while (true) {
+      const uint64_t bits = rng.NextU64();
+      const auto i = static_cast<std::size_t>(bits & (kLayers - 1));
+      const double sign = (bits & kLayers) != 0 ? -1.0 : 1.0;
+      const double x = static_cast<double>(bits >> 11) * 0x1.0p-53 * x_[i];
+      if (x < x_[i + 1]) return sign * x;
+      if (i == 0) {
+        // The tail beyond kR: x = kR + a with a exponential of rate kR, accepted with
+        // probability exp(-a^2 / 2).
+        while (true) {
+          const double a = -std::log(1.0 - rng.Uniform()) / kR;
+          const double b = -std::log(1.0 - rng.Uniform());
+          if (2.0 * b > a * a) return sign * (kR + a);
+        }
+      }
+      // The wedge between the strip's rectangle and the curve.
+      const double y = f_[i] + rng.Uniform() * (f_[i + 1] - f_[i]);
+      if (y < std::exp(-0.5 * x * x)) return sign * x;
+    }
+  }
+
+ private:
+  static constexpr std::size_t kLayers = 128;
+  // The start of the tail and the strips' area for 128 strips (the solution of x[128] = 0).
+  static constexpr double kR = 3.442619855899;
+  static constexpr double kArea = 9.91256303526217e-3;
+
+  Ziggurat();
+
+  double x_[kLayers + 1] = {};
+  double f_[kLayers + 1] = {};
+};
+
+/// A standard normal deviate from rng by the ziggurat method: one 64-bit draw in about 99 % of the
+/// calls. The emulator's threshold and latency jitter and the frames' noise use it.
+template <class Generator>
+[[nodiscard]] double ZigguratNormal(Generator& rng) {
+  return Ziggurat::Get()(rng);
+}
 
 }  // namespace noctua

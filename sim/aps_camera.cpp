@@ -6,7 +6,6 @@
 #include <utility>
 
 #include "core/check.hpp"
-#include "sim/event_emulator.hpp"
 
 namespace noctua::sim {
 namespace {
@@ -21,6 +20,32 @@ constexpr double kPhotonEnergy = kPlanck * kLightSpeed / kWavelength;  // J
 constexpr double kMaxMeanElectrons = 1e12;
 
 bool Finite(double v) { return std::isfinite(v); }
+
+/// Above this mean the Poisson count is drawn from its normal approximation (as Rng::Poisson).
+constexpr double kNormalPoissonMean = 64.0;
+
+/// v >= 0 rounded to the nearest integer, halves up: std::round for v >= 0, without a libm call.
+double RoundNonNegative(double v) { return static_cast<double>(static_cast<uint64_t>(v + 0.5)); }
+
+/// A Poisson count of the given mean (>= 0, at most kMaxMeanElectrons). Above kNormalPoissonMean
+/// it is mean + sqrt(mean) z rounded and clipped at 0, z from the ziggurat (one draw for nearly
+/// every pixel, where a polar normal takes two uniforms, a log and a division per pair); below,
+/// Knuth's product of uniforms.
+double PoissonCount(SplitMix64& rng, const Ziggurat& ziggurat, double mean) {
+  if (mean > kNormalPoissonMean) {
+    const double x = mean + std::sqrt(mean) * ziggurat(rng);
+    return x < 0.5 ? 0.0 : RoundNonNegative(x);
+  }
+  if (mean <= 0.0) return 0.0;
+  const double limit = std::exp(-mean);
+  double k = 0.0;
+  double p = rng.Uniform();
+  while (p > limit) {
+    k += 1.0;
+    p *= rng.Uniform();
+  }
+  return k;
+}
 
 }  // namespace
 
@@ -186,6 +211,7 @@ void ApsCamera::Complete(int64_t k) {
   const double gain = params_.gain_dn_per_electron;
   const double black = params_.black_level_dn;
   const double max_code = static_cast<double>(max_code_);
+  const Ziggurat& ziggurat = Ziggurat::Get();
   double sum_lux_s = 0.0;
   double sum_electrons = 0.0;
   int saturated = 0;
@@ -194,7 +220,7 @@ void ApsCamera::Complete(int64_t k) {
     accumulator_[i] = 0.0;
     sum_lux_s += lux_s;
     const double mean = std::min(electrons_per_lux_s_ * lux_s + dark, kMaxMeanElectrons);
-    double electrons = static_cast<double>(rng_.Poisson(mean));
+    double electrons = PoissonCount(rng_, ziggurat, mean);
     bool clipped = false;
     if (electrons >= full_well) {
       electrons = full_well;
@@ -202,8 +228,9 @@ void ApsCamera::Complete(int64_t k) {
     }
     sum_electrons += electrons;
     double signal = electrons;
-    if (read_noise > 0.0) signal += read_noise * ZigguratNormal(rng_);
-    const double dn = std::clamp(std::round(signal * gain + black), 0.0, max_code);
+    if (read_noise > 0.0) signal += read_noise * ziggurat(rng_);
+    // Clamped, then rounded: the same code as rounding first, as max_code is an integer.
+    const double dn = RoundNonNegative(std::clamp(signal * gain + black, 0.0, max_code));
     if (dn >= max_code) clipped = true;
     saturated += clipped ? 1 : 0;
     frame.pixels[i] = static_cast<uint8_t>(dn);

@@ -15,12 +15,14 @@
 ///                                   + dark_current * exposure
 /// with E_equiv the rendered illuminance (lux), T the lens transmission and N the f-number; the
 /// light is taken as monochromatic at 555 nm (683 lm/W, 3.58e-19 J per photon). The collected
-/// charge is Poisson(mu) (shot noise of light and dark current), clipped to the full well; read
+/// charge is Poisson(mu) (shot noise of light and dark current; above mu = 64 its normal
+/// approximation, mu + sqrt(mu) z rounded, z from a ziggurat), clipped to the full well; read
 /// noise (normal, electrons rms) is added; the value is converted with the gain (DN per electron)
 /// plus the black level, rounded and clamped to [0, 2^bits - 1].
 ///
-/// Deterministic: every random number comes from one stream derived from the seed ("aps"), drawn
-/// pixel by pixel in row-major order frame after frame, so the same seed gives the same frames.
+/// Deterministic: every random number comes from one stream derived from the seed ("aps", a
+/// SplitMix64 sequence), drawn pixel by pixel in row-major order frame after frame, so the same
+/// seed gives the same frames.
 
 #include <cstdint>
 #include <span>
@@ -118,7 +120,7 @@ class ApsCamera {
 
   Resolution resolution_;
   Params params_;
-  Rng rng_;
+  SplitMix64 rng_;
   double electrons_per_lux_s_;
   int max_code_;
   bool started_ = false;

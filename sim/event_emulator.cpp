@@ -98,68 +98,6 @@ inline float LowPassGeneral(float k) {
                               (std::bit_cast<uint32_t>(b_exp) & ~use_series));
 }
 
-// A standard normal deviate by the ziggurat method (Marsaglia and Tsang, 2000) from one 64-bit
-// draw in about 99 % of the calls, against a logarithm and a square root per pair for the polar
-// method. Under f(x) = exp(-x^2 / 2) lie kLayers strips of equal area kArea: strip i is
-// [0, x[i]] x [f(x[i]), f(x[i + 1])], with x[1] = kR, x[i + 1] = f^-1(f(x[i]) + kArea / x[i]),
-// x[kLayers] = 0; the base strip 0 (below f(kR), with the tail beyond kR) has the width
-// x[0] = kArea / f(kR). A point x = U x[i] of a random strip is accepted at once when x <
-// x[i + 1]; otherwise it lies in the strip's wedge (tested against f) or, for the base strip, in
-// the tail (sampled by Marsaglia's exponential method).
-class Ziggurat {
- public:
-  static const Ziggurat& Get() {
-    static const Ziggurat table;
-    return table;
-  }
-
-  double operator()(Rng& rng) const {
-    while (true) {
-      const uint64_t bits = rng.NextU64();
-      const auto i = static_cast<std::size_t>(bits & (kLayers - 1));
-      const double sign = (bits & kLayers) != 0 ? -1.0 : 1.0;
-      const double x = static_cast<double>(bits >> 11) * 0x1.0p-53 * x_[i];
-      if (x < x_[i + 1]) return sign * x;
-      if (i == 0) {
-        // The tail beyond kR: x = kR + a with a exponential of rate kR, accepted with
-        // probability exp(-a^2 / 2).
-        while (true) {
-          const double a = -std::log(1.0 - rng.Uniform()) / kR;
-          const double b = -std::log(1.0 - rng.Uniform());
-          if (2.0 * b > a * a) return sign * (kR + a);
-        }
-      }
-      // The wedge between the strip's rectangle and the curve.
-      const double y = f_[i] + rng.Uniform() * (f_[i + 1] - f_[i]);
-      if (y < std::exp(-0.5 * x * x)) return sign * x;
-    }
-  }
-
- private:
-  static constexpr std::size_t kLayers = 128;
-  // The start of the tail and the strips' area for 128 strips (the solution of x[128] = 0).
-  static constexpr double kR = 3.442619855899;
-  static constexpr double kArea = 9.91256303526217e-3;
-
-  Ziggurat() {
-    const double f_r = std::exp(-0.5 * kR * kR);
-    x_[0] = kArea / f_r;
-    f_[0] = 0.0;
-    x_[1] = kR;
-    f_[1] = f_r;
-    for (std::size_t i = 1; i + 1 < kLayers; ++i) {
-      const double f_next = f_[i] + kArea / x_[i];
-      f_[i + 1] = f_next;
-      x_[i + 1] = f_next < 1.0 ? std::sqrt(-2.0 * std::log(f_next)) : 0.0;
-    }
-    x_[kLayers] = 0.0;
-    f_[kLayers] = 1.0;
-  }
-
-  double x_[kLayers + 1] = {};
-  double f_[kLayers + 1] = {};
-};
-
 // v in single precision, clamped to the finite range (a bound beyond it flags the pixel at most
 // once more).
 inline float ToFloat(double v) {
@@ -198,8 +136,6 @@ void AdaptiveSampling::Validate() const {
   NOCTUA_THROW_UNLESS(Finite(max_flow_px) && max_flow_px > 0.0,
                       "sampling.max_flow_px: expected > 0 px, got " << max_flow_px);
 }
-
-double ZigguratNormal(Rng& rng) { return Ziggurat::Get()(rng); }
 
 double NextSampleInterval(double max_log_rate, double threshold, const AdaptiveSampling& sampling) {
   const double shortest = 1.0 / sampling.max_rate_hz;

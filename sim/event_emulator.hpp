@@ -59,10 +59,6 @@ struct AdaptiveSampling {
 [[nodiscard]] double MaxLogRate(std::span<const float> lux0, std::span<const float> lux1,
                                 double dt_s, double dark_lux);
 
-/// A standard normal deviate from rng by the ziggurat method (Marsaglia and Tsang): one 64-bit
-/// draw in about 99 % of the calls. The emulator's threshold and latency jitter use it.
-[[nodiscard]] double ZigguratNormal(Rng& rng);
-
 /// One rendered sample: its time and the illuminance of every pixel.
 struct IlluminanceSample {
   int64_t t_ns = 0;

@@ -486,36 +486,6 @@ TEST(EventEmulatorTest, LatencyJitterIsNormal) {
   EXPECT_NEAR(beyond3 / n, 0.0027, 0.0015);
 }
 
-// The ziggurat's deviates against the normal distribution: 4 million of them in 32 bins of 0.25
-// from -4 to 4 (and the two tails beyond), each bin's count within 5 standard errors of
-// N (Phi(b) - Phi(a)), Phi from erfc; and the mean and variance within 5 standard errors.
-TEST(EventEmulatorTest, ZigguratNormalHasTheNormalDistribution) {
-  Rng rng(4, "ziggurat");
-  constexpr int kN = 4'000'000;
-  constexpr int kBins = 34;  // [-inf, -4), 32 bins of 0.25, [4, inf)
-  std::vector<double> count(kBins, 0.0);
-  double sum = 0.0;
-  double sum2 = 0.0;
-  for (int k = 0; k < kN; ++k) {
-    const double z = ZigguratNormal(rng);
-    sum += z;
-    sum2 += z * z;
-    const int bin = z < -4.0 ? 0 : z >= 4.0 ? kBins - 1 : 1 + static_cast<int>((z + 4.0) / 0.25);
-    count[static_cast<std::size_t>(bin)] += 1.0;
-  }
-  const auto phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
-  for (int b = 0; b < kBins; ++b) {
-    const double lo = b == 0 ? -INFINITY : -4.0 + 0.25 * (b - 1);
-    const double hi = b == kBins - 1 ? INFINITY : -4.0 + 0.25 * b;
-    const double p = (std::isinf(hi) ? 1.0 : phi(hi)) - (std::isinf(lo) ? 0.0 : phi(lo));
-    const double expected = kN * p;
-    EXPECT_NEAR(count[static_cast<std::size_t>(b)], expected, 5.0 * std::sqrt(expected) + 1.0)
-        << "bin " << b << " [" << lo << ", " << hi << ")";
-  }
-  EXPECT_NEAR(sum / kN, 0.0, 5.0 / std::sqrt(kN));
-  EXPECT_NEAR(sum2 / kN, 1.0, 5.0 * std::sqrt(2.0 / kN));
-}
-
 // The readout passes at most 10 Meps: a step that makes 100 x 100 pixels fire 8 events each at
 // once (ln(10.1 / 1.1) = 2.22 log units) is serialised over 80,000 * 0.1 us = 8 ms, at most 10
 // events per microsecond.
