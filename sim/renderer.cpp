@@ -76,7 +76,12 @@ class Mesh {
   void Quad(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
             const Eigen::Vector3d& d, const Eigen::Vector3d& normal, double albedo, float kind,
             uint32_t id) {
-    for (const Eigen::Vector3d* p : {&a, &b, &c, &a, &c, &d}) {
+    // Counter-clockwise seen from the side the normal points to (the front face GL culls by).
+    const bool ccw = (b - a).cross(c - a).dot(normal) >= 0.0;
+    const std::array<const Eigen::Vector3d*, 6> order =
+        ccw ? std::array<const Eigen::Vector3d*, 6>{&a, &b, &c, &a, &c, &d}
+            : std::array<const Eigen::Vector3d*, 6>{&a, &c, &b, &a, &d, &c};
+    for (const Eigen::Vector3d* p : order) {
       Vertex v{};
       for (int k = 0; k < 3; ++k) {
         v.position[k] = static_cast<float>((*p)[k]);
@@ -763,6 +768,9 @@ struct Renderer::Gl {
   bool cache_valid = false;
   double cache_height = 0.0;
   Eigen::Vector3d cache_up = Eigen::Vector3d::Zero();  // The world's up in the body frame.
+  bool last_pose_known = false;  // The body's height and tilt at the last frame.
+  double last_height = 0.0;
+  Eigen::Vector3d last_up = Eigen::Vector3d::Zero();
   int64_t cache_passes = 0;
   GLuint cache_texture = 0;
   GLuint cache_fbo = 0;
@@ -1306,12 +1314,24 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     }
   }
   const Eigen::Matrix3f to_body = ego_pose.linear().transpose().cast<float>();  // Column-major.
+  bool use_cache = false;  // This frame reads the headlights' light on the ground from the cache.
   if (g.cache_enabled) {
-    // The ground cache again when the body's height or tilt moved (braking pitches it).
+    // The cache holds for the body's height and tilt it was filled at. When they moved, it is
+    // filled again only if they hold still since the last frame; while they keep moving (braking
+    // pitches the body every frame) the ground's fragments compute their light themselves: two
+    // headlights on one plane each, where a fill computes both on both planes at every pixel.
     const Eigen::Vector3d up = ego_pose.linear().transpose() * Eigen::Vector3d::UnitZ();
     const double height = ego_pose.translation().z();
-    if (!g.cache_valid || std::abs(height - g.cache_height) > kCacheHeightM ||
-        (up - g.cache_up).norm() > kCacheTiltRad) {
+    auto same = [&](double h, const Eigen::Vector3d& u) {
+      return std::abs(height - h) <= kCacheHeightM && (up - u).norm() <= kCacheTiltRad;
+    };
+    use_cache = g.cache_valid && same(g.cache_height, g.cache_up);
+    const bool still = !g.last_pose_known || same(g.last_height, g.last_up);
+    g.last_pose_known = true;
+    g.last_height = height;
+    g.last_up = up;
+    if (!use_cache && still) {
+      use_cache = true;
       // The plane z = 0 out to beyond the far plane around the ego.
       Mesh plane;
       const double r = options_.far_m * 1.1;
@@ -1393,7 +1413,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.ActiveTexture(GL_TEXTURE5);
     gl.BindTexture(GL_TEXTURE_2D, g.post_lightmap_texture);
   }
-  if (g.cache_enabled) {
+  if (use_cache) {
     gl.ActiveTexture(GL_TEXTURE4);
     gl.BindTexture(GL_TEXTURE_2D, g.cache_texture);
   }
@@ -1412,14 +1432,14 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
   auto draw = [&](int surface, int light, bool with_shadows, GLuint vao, GLint first,
                   GLsizei count) {
     if (count == 0) return;
-    const SceneProgram& p =
-        g.Program(gl, {.surface = surface,
-                       .light = light,
-                       .shadows = with_shadows,
-                       .beam = beam_index,
-                       .markings = road.markings,
-                       .headlight_cache = g.cache_enabled && (surface == kAsphaltSurface ||
-                                                              (light == kLightmap && kerb_cache))});
+    const SceneProgram& p = g.Program(
+        gl, {.surface = surface,
+             .light = light,
+             .shadows = with_shadows,
+             .beam = beam_index,
+             .markings = road.markings,
+             .headlight_cache =
+                 use_cache && (surface == kAsphaltSurface || (light == kLightmap && kerb_cache))});
     gl.UseProgram(p.id);
     gl.UniformMatrix4fv(p.view, 1, GL_FALSE, view.data());
     gl.UniformMatrix4fv(p.projection, 1, GL_FALSE, projection.data());
@@ -1477,7 +1497,14 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.Disable(GL_SCISSOR_TEST);
   }
   if (!whole) draw_static(false);
+  // The actors' boxes are closed and seen from outside: the faces turned away are hidden anyway,
+  // and culled they are not shaded before the faces in front cover them.
+  if (options_.cull_actor_back_faces) {
+    gl.Enable(GL_CULL_FACE);
+    gl.CullFace(GL_BACK);  // Counter-clockwise fronts, GL's default, as Mesh::Quad winds them.
+  }
   draw(kTextured, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
+  gl.Disable(GL_CULL_FACE);
   gl.BindVertexArray(0);
   context_.CheckError("Renderer::Render");
   Frame& read = Resamples() ? pinhole_frame_ : frame_;

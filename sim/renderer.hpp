@@ -115,12 +115,17 @@ class Renderer {
     bool shadow_window = true;
     /// The headlights' light on the road, the pavement and the verges read per pixel from a
     /// cache of their light on the ground plane and on the plane at the kerb's height, filled
-    /// again only when the body's height or tilt moves (the camera and the lamps ride on the
-    /// body, so each pixel sees the same point of each plane relative to them); false computes
-    /// it at every such fragment. The two differ by float rounding only. (The pavement and
+    /// again only when the body's height or tilt moved (the camera and the lamps ride on the
+    /// body, so each pixel sees the same point of each plane relative to them) and has held
+    /// still since the frame before; a frame whose body moved since the last one (braking
+    /// pitches it) computes the light at the fragments, as false does at every frame. The two
+    /// differ by float rounding only. (The pavement and
     /// verges take it with street lamps on, whose light on them is baked, and with the camera
     /// above the kerb.)
     bool ground_headlight_cache = true;
+    /// The actors' faces turned away from the camera are culled (their boxes are closed, so the
+    /// pixels are the same; the hidden faces are not shaded first). false draws both sides.
+    bool cull_actor_back_faces = true;
     /// The street lamps' light on the ground, the kerbs' faces and the lamp posts' sides baked
     /// once into textures (0.25 m texels along the road, bilinear; 32 heights up a post); false
     /// sums the lamps at every fragment there, as on the actors.

@@ -665,10 +665,64 @@ TEST(RendererTest, TheShadowWindowChangesNoPixel) {
   EXPECT_EQ(cases_run, 3 * 2 * 7);
 }
 
+// Culling the actors' faces turned away from the camera changes no pixel (their boxes are closed),
+// for a pedestrian walking, crossing and standing, a car-sized box, and a box
+// yawed by 30 degrees, each close enough to fill part of the image; and the culled faces are the
+// far ones: culling the near faces instead would show the inside of the boxes.
+TEST(RendererTest, CullingTheActorsBackFacesChangesNoPixel) {
+  NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  struct Case {
+    const char* what;
+    double x, y, yaw;
+    ActorKind kind;
+    PathKind path;
+  };
+  const Case cases[] = {
+      {"walking near", 3.4, -0.5, 0.0, ActorKind::kPedestrian, PathKind::kAlong},
+      {"crossing", 3.0, 0.0, 0.0, ActorKind::kPedestrian, PathKind::kCrossing},
+      {"standing ahead", 3.2, 0.8, 0.0, ActorKind::kPedestrian, PathKind::kStatic},
+      {"box ahead", 6.0, 0.0, 0.0, ActorKind::kBox, PathKind::kStatic},
+      {"yawed box", 5.0, 0.8, 30.0 * kDeg, ActorKind::kBox, PathKind::kStatic},
+  };
+  Scenario s = LitStreet(Headlights::kLowBeam);
+  s.actors.push_back(Pedestrian(0.0, 0.0));  // A slot for the parts given to Render.
+  Renderer culled(s, *context);
+  Renderer::Options both_sides_options;
+  both_sides_options.cull_actor_back_faces = false;
+  Renderer both_sides(s, *context, both_sides_options);
+  for (const Case& c : cases) {
+    Scenario with_actor = s;
+    Actor& actor = with_actor.actors.back();
+    actor = Pedestrian(c.x, c.y);
+    actor.kind = c.kind;
+    actor.path.kind = c.path;
+    actor.path.speed_mps = 1.4;
+    actor.path.lateral_start_m = 1.0;
+    actor.yaw_rad = c.yaw;
+    if (c.kind == ActorKind::kBox) {
+      actor.height_m = 1.5;
+      actor.width_m = 1.8;
+      actor.depth_m = 4.0;
+    }
+    World world(with_actor);
+    for (int i = 0; i < 300; ++i) world.Step();  // Mid-stride.
+    const std::vector<std::vector<BodyPart>> parts = {world.Parts(0)};
+    const Eigen::Isometry3d ego = world.ego().pose;
+    const Frame a = culled.Render(ego, parts);
+    const Frame b = both_sides.Render(ego, parts);
+    const int seen = static_cast<int>(std::count(a.object.begin(), a.object.end(), 1u));
+    EXPECT_GT(seen, 240 * 180 / 20) << c.what << ": the actor is too small to tell";
+    EXPECT_EQ(a.lux, b.lux) << c.what;
+    EXPECT_EQ(a.depth_m, b.depth_m) << c.what;
+    EXPECT_EQ(a.object, b.object) << c.what;
+  }
+}
+
 // The headlights' light on the road read from the per-pixel ground cache matches the light
 // computed at every fragment, to float rounding: on the first frame, after the ego drove on and
-// turned (the cache is kept: the body's height and tilt are the same), and after it pitched (the
-// cache is filled again; kept, it would be off by percents).
+// turned (the cache is kept: the body's height and tilt are the same), after it pitched (the body
+// moved since the last frame: no cache, the light computed at the fragments; kept, the cache would
+// be off by percents), and at the same pitch again (held still: the cache is filled again).
 TEST(RendererTest, TheHeadlightCacheMatchesTheLightComputedPerFragment) {
   NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
   for (const Headlights beam : {Headlights::kLowBeam, Headlights::kHighBeam}) {
@@ -683,9 +737,12 @@ TEST(RendererTest, TheHeadlightCacheMatchesTheLightComputedPerFragment) {
     Eigen::Isometry3d pitched = Pose(3.0, 0.2, 0.02);
     pitched.linear() =
         pitched.linear() * Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    const Eigen::Isometry3d poses[] = {Pose(0.0, 0.0, 0.0), Pose(3.0, 0.2, 0.02), pitched};
-    const int64_t passes_after[] = {1, 1, 2};
-    for (int k = 0; k < 3; ++k) {
+    Eigen::Isometry3d pitched_on = pitched;
+    pitched_on.translation().x() += 0.5;
+    const Eigen::Isometry3d poses[] = {Pose(0.0, 0.0, 0.0), Pose(3.0, 0.2, 0.02), pitched,
+                                       pitched_on};
+    const int64_t passes_after[] = {1, 1, 1, 2};
+    for (int k = 0; k < 4; ++k) {
       const std::vector<float> a = cached.Render(poses[k], parts).lux;
       const std::vector<float> b = per_fragment.Render(poses[k], parts).lux;
       EXPECT_EQ(cached.headlight_cache_passes(), passes_after[k]) << "pose " << k;
