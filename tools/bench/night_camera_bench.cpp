@@ -1,5 +1,6 @@
-// Rendering plus emulation along a whole run of the default night scenario (CPNA, 40 km/h,
-// oracle braking, the first 3 s): the world, the renderer at adaptive times, the DAVIS-240
+// Rendering plus emulation along the default night scenario (CPNA, 40 km/h, oracle braking):
+// its whole run (BM_NightCamera_CpnaWhole) and its first 3 s, before the pedestrian comes near
+// (BM_NightCamera_Cpna); the world, the renderer at adaptive times, the DAVIS-240
 // emulator with the davis240-night noise and the conventional frames, as the real-time factor
 // (simulated seconds per wall second), with the render rate and events per second beside it.
 // Cases: the sensor defaults (one threshold, at most 500 Hz, 2 px), the finer sampling that was
@@ -21,14 +22,18 @@
 namespace noctua::bench {
 namespace {
 
-void BM_NightCamera_Cpna(benchmark::State& state, double threshold_fraction, double max_rate_hz,
-                         double max_flow_px) {
-  const std::vector<sim::Override> overrides = {
-      sim::ParseOverride("sim.duration_s=3"),
+// duration_s 0 runs the scenario as its file has it: until the ego, braking for the pedestrian,
+// has stopped (6.49 s of at most 9 s).
+void BM_NightCamera(benchmark::State& state, double duration_s, double threshold_fraction,
+                    double max_rate_hz, double max_flow_px) {
+  std::vector<sim::Override> overrides = {
       sim::ParseOverride("sensor.sampling.threshold_fraction=" +
                          std::to_string(threshold_fraction)),
       sim::ParseOverride("sensor.sampling.max_rate_hz=" + std::to_string(max_rate_hz)),
       sim::ParseOverride("sensor.sampling.max_flow_px=" + std::to_string(max_flow_px))};
+  if (duration_s > 0.0) {
+    overrides.push_back(sim::ParseOverride("sim.duration_s=" + std::to_string(duration_s)));
+  }
   const sim::ScenarioFile file = sim::LoadScenarioFile(
       std::filesystem::path(NOCTUA_SCENARIOS_DIR) / "ncap/cpna.yaml", overrides);
   const sim::Scenario scenario = sim::ResolveSingle(file, 1);
@@ -59,11 +64,29 @@ void BM_NightCamera_Cpna(benchmark::State& state, double threshold_fraction, dou
   }
   state.counters["real_time_factor"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
   state.counters["render_rate_hz"] = samples / simulated_s;
+  state.counters["simulated_s"] = simulated_s / static_cast<double>(state.iterations());
   state.counters["events_per_sim_s"] = events / simulated_s;
   state.counters["events_per_s"] = benchmark::Counter(events, benchmark::Counter::kIsRate);
   state.SetLabel(std::string(sim::ToString(context->backend())) + ", " + context->renderer());
 }
 
+void BM_NightCamera_Cpna(benchmark::State& state, double threshold_fraction, double max_rate_hz,
+                         double max_flow_px) {
+  BM_NightCamera(state, 3.0, threshold_fraction, max_rate_hz, max_flow_px);
+}
+
+void BM_NightCamera_CpnaWhole(benchmark::State& state, double threshold_fraction,
+                              double max_rate_hz, double max_flow_px) {
+  BM_NightCamera(state, 0.0, threshold_fraction, max_rate_hz, max_flow_px);
+}
+
+BENCHMARK_CAPTURE(BM_NightCamera_CpnaWhole, defaults,
+                  sim::DefaultRenderSampling().threshold_fraction,
+                  sim::DefaultRenderSampling().max_rate_hz,
+                  sim::DefaultRenderSampling().max_flow_px)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
 BENCHMARK_CAPTURE(BM_NightCamera_Cpna, defaults, sim::DefaultRenderSampling().threshold_fraction,
                   sim::DefaultRenderSampling().max_rate_hz,
                   sim::DefaultRenderSampling().max_flow_px)
