@@ -247,8 +247,11 @@ float Lit(int h, vec3 p) {
   return c.w > z_stored * (1.0 + SHADOW_BIAS_REL) + SHADOW_BIAS_M ? 0.0 : 1.0;
 }
 
-uint Hash(uvec2 q) {
-  uint h = q.x * 0x8da6b343u ^ q.y * 0xd8163841u;
+// The cell hash of (x, y) is Mix(x * kHashX ^ y * kHashY), x offset by the octave.
+const uint kHashX = 0x8da6b343u;
+const uint kHashY = 0xd8163841u;
+
+uint Mix(uint h) {
   h ^= h >> 16;
   h *= 0x7feb352du;
   h ^= h >> 15;
@@ -257,9 +260,8 @@ uint Hash(uvec2 q) {
   return h;
 }
 
-float CellValue(ivec2 c, uint octave) {
-  return float(Hash(uvec2(c) + uvec2(octave * 0x9e3779b9u, 0u)) >> 8) * (1.0 / 16777216.0);
-}
+// A hash's top 24 bits as a value in [0, 1).
+float Unit(uint h) { return float(h >> 8) * (1.0 / 16777216.0); }
 
 // Bilinear value noise of unit cells, smoothstep-weighted, in [0, 1].
 float ValueNoise(vec2 p, uint octave) {
@@ -267,10 +269,16 @@ float ValueNoise(vec2 p, uint octave) {
   vec2 f = p - i;
   f = f * f * (3.0 - 2.0 * f);
   ivec2 c = ivec2(i);
-  float a = CellValue(c, octave);
-  float b = CellValue(c + ivec2(1, 0), octave);
-  float d = CellValue(c + ivec2(0, 1), octave);
-  float e = CellValue(c + ivec2(1, 1), octave);
+  // The neighbours' products by (x + 1) k = x k + k (mod 2^32): two multiplications for the
+  // four corners.
+  uint x0 = (uint(c.x) + octave * 0x9e3779b9u) * kHashX;
+  uint y0 = uint(c.y) * kHashY;
+  uint x1 = x0 + kHashX;
+  uint y1 = y0 + kHashY;
+  float a = Unit(Mix(x0 ^ y0));
+  float b = Unit(Mix(x1 ^ y0));
+  float d = Unit(Mix(x0 ^ y1));
+  float e = Unit(Mix(x1 ^ y1));
   return mix(mix(a, b, f.x), mix(d, e, f.x), f.y);
 }
 
@@ -361,6 +369,8 @@ void main() {
 #if MARKINGS
   albedo = mix(albedo, u_road.z, MarkingCover(v_position.xy));
 #endif
+#elif SURFACE == 2
+  float albedo = v_albedo;  // Texture(p, 0) is 1.
 #else
   float albedo = v_albedo * Texture(v_position.xy + v_position.zz, v_texture_amplitude);
 #endif
@@ -417,7 +427,7 @@ void main() {
 // branch on a block of fragments (a uniform flag included), so a feature left out at compile time
 // is the only one that costs nothing.
 struct Variant {
-  int surface = 0;  // How the albedo is found: kTextured or kAsphaltSurface.
+  int surface = 0;  // How the albedo is found: kTextured, kAsphaltSurface or kPlainSurface.
   int light = 0;    // Street lamps: kLampLoop (summed per fragment), kLightmap, kKerbLightmap or
                     // kPostLightmap (baked).
   bool shadows = false;
@@ -437,7 +447,10 @@ constexpr int kLampLoop = 0;
 constexpr int kLightmap = 1;      // The ground (object id 0, facing up).
 constexpr int kKerbLightmap = 2;  // The kerbs' faces (object id 0, facing across the road).
 constexpr int kPostLightmap = 3;  // The lamp posts (their object ids).
-constexpr int kSurfaces = 2;
+constexpr int kSurfaces = 2;      // Of the static scene's groups.
+// The actors' albedo: their vertices' own, untextured (their texture amplitude is 0).
+constexpr int kPlainSurface = 2;
+constexpr int kProgramSurfaces = 3;
 constexpr int kLights = 4;
 
 std::string FragmentSource(const Variant& variant) {
@@ -755,7 +768,7 @@ struct SceneProgram {
 struct Renderer::Gl {
   // The scene programs by variant (surface, light, shadows, headlight cache), linked when first
   // drawn with.
-  std::array<SceneProgram, kSurfaces * kLights * 2 * 2> programs{};
+  std::array<SceneProgram, kProgramSurfaces * kLights * 2 * 2> programs{};
   GLuint vao[3] = {0, 0, 0};  // Static scene, actors, the ground plane of the headlight cache.
   GLuint vbo[3] = {0, 0, 0};
   // The headlights' light on the ground plane per pixel (Options::ground_headlight_cache): a
@@ -1503,7 +1516,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.Enable(GL_CULL_FACE);
     gl.CullFace(GL_BACK);  // Counter-clockwise fronts, GL's default, as Mesh::Quad winds them.
   }
-  draw(kTextured, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
+  draw(kPlainSurface, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
   gl.Disable(GL_CULL_FACE);
   gl.BindVertexArray(0);
   context_.CheckError("Renderer::Render");
