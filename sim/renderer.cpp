@@ -1489,6 +1489,15 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
       }
     }
   };
+  // The actors first: the ground and scenery behind them then fail the depth test before they
+  // are shaded. Their boxes are closed and seen from outside, so the faces turned away are
+  // hidden anyway: culled, they are not shaded before the faces in front cover them.
+  if (options_.cull_actor_back_faces) {
+    gl.Enable(GL_CULL_FACE);
+    gl.CullFace(GL_BACK);  // Counter-clockwise fronts, GL's default, as Mesh::Quad winds them.
+  }
+  draw(kPlainSurface, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
+  gl.Disable(GL_CULL_FACE);
   // The static scene with the shadow lookups only where an actor's shadow can fall: that window
   // first, then everything without them (the window's pixels, drawn at the same depth, stay).
   WindowRect window;
@@ -1510,14 +1519,6 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.Disable(GL_SCISSOR_TEST);
   }
   if (!whole) draw_static(false);
-  // The actors' boxes are closed and seen from outside: the faces turned away are hidden anyway,
-  // and culled they are not shaded before the faces in front cover them.
-  if (options_.cull_actor_back_faces) {
-    gl.Enable(GL_CULL_FACE);
-    gl.CullFace(GL_BACK);  // Counter-clockwise fronts, GL's default, as Mesh::Quad winds them.
-  }
-  draw(kPlainSurface, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
-  gl.Disable(GL_CULL_FACE);
   gl.BindVertexArray(0);
   context_.CheckError("Renderer::Render");
   Frame& read = Resamples() ? pinhole_frame_ : frame_;
