@@ -117,12 +117,23 @@ class Ziggurat {
   /// A deviate from rng: any generator with NextU64() and Uniform() (Rng, SplitMix64).
   template <class Generator>
   double operator()(Generator& rng) const {
+    const uint64_t bits = rng.NextU64();
+    const auto i = static_cast<std::size_t>(bits & (kLayers - 1));
+    const double x = static_cast<double>(bits >> 11) * 0x1.0p-53 * x_[i];
+    if (x < x_[i + 1]) [[likely]] {
+      return (bits & kLayers) != 0 ? -x : x;
+    }
+    return Beyond(rng, bits, x);
+  }
+
+ private:
+  // The rest of a draw whose point x (from bits) fell outside its strip's rectangle, out of line
+  // so that the common case above keeps its registers.
+  template <class Generator>
+  [[gnu::noinline]] double Beyond(Generator& rng, uint64_t bits, double x) const {
     while (true) {
-      const uint64_t bits = rng.NextU64();
       const auto i = static_cast<std::size_t>(bits & (kLayers - 1));
       const double sign = (bits & kLayers) != 0 ? -1.0 : 1.0;
-      const double x = static_cast<double>(bits >> 11) * 0x1.0p-53 * x_[i];
-      if (x < x_[i + 1]) return sign * x;
       if (i == 0) {
         // The tail beyond kR: x = kR + a with a exponential of rate kR, accepted with
         // probability exp(-a^2 / 2).
@@ -135,10 +146,14 @@ class Ziggurat {
       // The wedge between the strip's rectangle and the curve.
       const double y = f_[i] + rng.Uniform() * (f_[i + 1] - f_[i]);
       if (y < std::exp(-0.5 * x * x)) return sign * x;
+      // Rejected: a new point.
+      bits = rng.NextU64();
+      const auto j = static_cast<std::size_t>(bits & (kLayers - 1));
+      x = static_cast<double>(bits >> 11) * 0x1.0p-53 * x_[j];
+      if (x < x_[j + 1]) return (bits & kLayers) != 0 ? -x : x;
     }
   }
 
- private:
   static constexpr std::size_t kLayers = 128;
   // The start of the tail and the strips' area for 128 strips (the solution of x[128] = 0).
   static constexpr double kR = 3.442619855899;

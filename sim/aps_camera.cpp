@@ -27,16 +27,8 @@ constexpr double kNormalPoissonMean = 64.0;
 /// v >= 0 rounded to the nearest integer, halves up: std::round for v >= 0, without a libm call.
 double RoundNonNegative(double v) { return static_cast<double>(static_cast<uint64_t>(v + 0.5)); }
 
-/// A Poisson count of the given mean (>= 0, at most kMaxMeanElectrons). Above kNormalPoissonMean
-/// it is mean + sqrt(mean) z rounded and clipped at 0, z from the ziggurat (one draw for nearly
-/// every pixel, where a polar normal takes two uniforms, a log and a division per pair); below,
-/// Knuth's product of uniforms.
-double PoissonCount(SplitMix64& rng, const Ziggurat& ziggurat, double mean) {
-  if (mean > kNormalPoissonMean) {
-    const double x = mean + std::sqrt(mean) * ziggurat(rng);
-    return x < 0.5 ? 0.0 : RoundNonNegative(x);
-  }
-  if (mean <= 0.0) return 0.0;
+/// Knuth's product of uniforms: a Poisson count of a mean in (0, kNormalPoissonMean].
+[[gnu::noinline]] double KnuthPoisson(SplitMix64& rng, double mean) {
   const double limit = std::exp(-mean);
   double k = 0.0;
   double p = rng.Uniform();
@@ -103,6 +95,9 @@ ApsCamera::ApsCamera(Resolution resolution, const Params& params, uint64_t seed)
   const std::size_t n = resolution.pixels();
   last_.resize(n);
   accumulator_.assign(n, 0.0);
+  mean_.resize(n);
+  shot_draw_.resize(n);
+  read_draw_.resize(n);
 }
 
 int64_t ApsCamera::FrameStartNs(int64_t k) const {
@@ -211,27 +206,43 @@ void ApsCamera::Complete(int64_t k) {
   const double gain = params_.gain_dn_per_electron;
   const double black = params_.black_level_dn;
   const double max_code = static_cast<double>(max_code_);
-  const Ziggurat& ziggurat = Ziggurat::Get();
+  // Three passes over the pixels: the mean charges; the random draws, in the stream's order
+  // (pixel by pixel: the shot noise's, then the read noise's); the arithmetic, without calls.
+  // A Poisson count above kNormalPoissonMean is mean + sqrt(mean) z rounded and clipped at 0, z
+  // from the ziggurat (one draw for nearly every pixel); below, Knuth's product of uniforms.
+  double* mean = mean_.data();
+  double* shot = shot_draw_.data();
+  double* read = read_draw_.data();
   double sum_lux_s = 0.0;
-  double sum_electrons = 0.0;
-  int saturated = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double lux_s = accumulator_[i];
     accumulator_[i] = 0.0;
     sum_lux_s += lux_s;
-    const double mean = std::min(electrons_per_lux_s_ * lux_s + dark, kMaxMeanElectrons);
-    double electrons = PoissonCount(rng_, ziggurat, mean);
-    bool clipped = false;
-    if (electrons >= full_well) {
-      electrons = full_well;
-      clipped = true;
+    mean[i] = std::min(electrons_per_lux_s_ * lux_s + dark, kMaxMeanElectrons);
+  }
+  const Ziggurat& ziggurat = Ziggurat::Get();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = mean[i];
+    shot[i] = m > kNormalPoissonMean ? ziggurat(rng_) : (m > 0.0 ? KnuthPoisson(rng_, m) : 0.0);
+    read[i] = read_noise > 0.0 ? ziggurat(rng_) : 0.0;
+  }
+  double sum_electrons = 0.0;
+  int saturated = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = mean[i];
+    double electrons = shot[i];
+    if (m > kNormalPoissonMean) {
+      const double x = m + std::sqrt(m) * electrons;
+      electrons = x < 0.5 ? 0.0 : RoundNonNegative(x);
     }
+    bool clipped = electrons >= full_well;
+    electrons = clipped ? full_well : electrons;
     sum_electrons += electrons;
-    double signal = electrons;
-    if (read_noise > 0.0) signal += read_noise * ziggurat(rng_);
+    // (With no read noise the draw is 0 and adds nothing.)
+    const double signal = electrons + read_noise * read[i];
     // Clamped, then rounded: the same code as rounding first, as max_code is an integer.
     const double dn = RoundNonNegative(std::clamp(signal * gain + black, 0.0, max_code));
-    if (dn >= max_code) clipped = true;
+    clipped = clipped || dn >= max_code;
     saturated += clipped ? 1 : 0;
     frame.pixels[i] = static_cast<uint8_t>(dn);
   }

@@ -130,6 +130,11 @@ class ApsCamera {
   std::vector<float> last_;  ///< The last sample's illuminance.
   std::vector<double>
       accumulator_;  ///< Integral of the illuminance over the window so far (lux s).
+  /// Per pixel while a frame completes: the mean charge, and the random draws (the shot noise's
+  /// normal deviate, or its Poisson count for a small mean; the read noise's deviate).
+  std::vector<double> mean_;
+  std::vector<double> shot_draw_;
+  std::vector<double> read_draw_;
   /// Completed frames, a ring of ready_count_ frames from ready_head_; slots keep their buffers.
   std::vector<ApsFrame> ready_;
   std::size_t ready_head_ = 0;
