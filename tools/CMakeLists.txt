@@ -13,6 +13,7 @@ target_link_libraries(noctua_eval PUBLIC noctua::core noctua::io noctua::emulato
 # linked into `noctua bench` and, with NOCTUA_BUILD_BENCHMARKS, into the plain noctua_benchmarks runner.
 find_package(benchmark REQUIRED)
 add_library(noctua_bench_cases OBJECT
+    bench/aps_bench.cpp
     bench/bench_data.cpp
     bench/closed_loop_bench.cpp
     bench/corner_bench.cpp
