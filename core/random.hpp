@@ -1,8 +1,9 @@
 #pragma once
 /// Seeded random numbers that give the same sequence on every standard library.
 ///
-/// Each random component owns a Rng seeded from the run seed and a stable stream name, so adding a
-/// new component never shifts the numbers of the others. The distributions are the project's own
+/// Each random component owns a generator (Rng, or SplitMix64 where a draw must be cheap) seeded
+/// from the run seed and a stable stream name, so adding a new component never shifts the numbers
+/// of the others. The distributions are the project's own
 /// code: the std distributions differ between standard libraries.
 
 #include <cmath>
@@ -50,8 +51,9 @@ template <class NextU64>
 
 /// The SplitMix64 sequence (Steele, Lea and Flood, "Fast splittable pseudorandom number
 /// generators", 2014): a state of one word that steps by the golden-ratio constant, each output
-/// its Mix64. Seeding costs nothing and a draw a few instructions, for code that starts a fresh
-/// stream per unit of work in a hot loop (the Hough detector's slices); Rng's engine for the rest.
+/// its Mix64. Seeding costs nothing and a draw a few instructions: for code that starts a fresh
+/// stream per unit of work in a hot loop (the Hough detector's slices) or draws per pixel and
+/// frame (the frame camera's noise); Rng's engine for the rest.
 class SplitMix64 {
  public:
   explicit SplitMix64(uint64_t seed) : state_(seed) {}

@@ -24,8 +24,13 @@ bool Finite(double v) { return std::isfinite(v); }
 /// Above this mean the Poisson count is drawn from its normal approximation (as Rng::Poisson).
 constexpr double kNormalPoissonMean = 64.0;
 
-/// v >= 0 rounded to the nearest integer, halves up: std::round for v >= 0, without a libm call.
-double RoundNonNegative(double v) { return static_cast<double>(static_cast<uint64_t>(v + 0.5)); }
+/// v in [0, 2^63) rounded to the nearest integer, halves up: std::round for such v, without a libm
+/// call. (The fraction is taken exactly, v - trunc(v); v + 0.5 could round up to the next integer
+/// itself, as 0.49999999999999994 + 0.5 does.)
+double RoundNonNegative(double v) {
+  const auto r = static_cast<double>(static_cast<uint64_t>(v));
+  return v - r >= 0.5 ? r + 1.0 : r;
+}
 
 /// Knuth's product of uniforms: a Poisson count of a mean in (0, kNormalPoissonMean].
 [[gnu::noinline]] double KnuthPoisson(SplitMix64& rng, double mean) {

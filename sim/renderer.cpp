@@ -48,6 +48,10 @@ constexpr double kKerbCacheClearanceM = 0.05;
 // The headlight cache is filled again once the body's height or tilt moved by more than these.
 constexpr double kCacheHeightM = 1e-6;
 constexpr double kCacheTiltRad = 1e-9;
+// Culling stays off while the eye is within this many near-plane distances of an actor's box: the
+// near plane's corners lie within 1.2 of them for the DAVIS-240's field of view, and within 3
+// for any up to 140 degrees across the diagonal.
+constexpr double kCullClearance = 3.0;
 
 constexpr const char* kDepthOnlyShader = "#version 450 core\nvoid main() {}\n";
 
@@ -493,6 +497,18 @@ std::string FragmentSource(const Variant& variant) {
   return s + kFragmentShader;
 }
 
+// Whether p lies inside one of the actors' part boxes grown by margin on every side.
+bool NearOrInsideABox(const Eigen::Vector3d& p, std::span<const std::vector<BodyPart>> parts,
+                      double margin) {
+  for (const std::vector<BodyPart>& actor : parts) {
+    for (const BodyPart& part : actor) {
+      const Eigen::Vector3d local = part.pose.inverse() * p;
+      if ((local.cwiseAbs() - part.half_extents).maxCoeff() <= margin) return true;
+    }
+  }
+  return false;
+}
+
 // World to clip space of the shadow map of a headlight at `lamp` (world) on an ego at ego_pose.
 Eigen::Matrix4f LightMatrix(const Eigen::Isometry3d& ego_pose, const Eigen::Vector3d& lamp) {
   // Eye frame of GL (x right, y up, z backward) from the body axes (x forward, y left, z up).
@@ -785,6 +801,7 @@ struct Renderer::Gl {
   double last_height = 0.0;
   Eigen::Vector3d last_up = Eigen::Vector3d::Zero();
   int64_t cache_passes = 0;
+  int64_t cache_reads = 0;  // Frames that read the cache (the others computed per fragment).
   GLuint cache_texture = 0;
   GLuint cache_fbo = 0;
   GLuint cache_program = 0;
@@ -958,7 +975,8 @@ Renderer::Renderer(const Scenario& scenario, GlContext& context, Options options
       for (const Eigen::Vector4d& lamp : gl_->lamps) {
         const Eigen::Vector3d l = lamp.head<3>() - p;
         if (l.z() <= kLanternLevelM) continue;  // As the shader's sum.
-        const double d2 = std::max(l.squaredNorm(), 1e-2);
+        // (x^2 + y^2) + z^2 written out, the order of the ground's loop below.
+        const double d2 = std::max((l.x() * l.x() + l.y() * l.y()) + l.z() * l.z(), 1e-2);
         e += lamp.w() * std::max(n.dot(l), 0.0) / (d2 * std::sqrt(d2));
       }
       return e;
@@ -1253,6 +1271,7 @@ Renderer::~Renderer() {
 }
 
 int64_t Renderer::headlight_cache_passes() const { return gl_->cache_passes; }
+int64_t Renderer::headlight_cache_reads() const { return gl_->cache_reads; }
 
 const Frame& Renderer::Render(const World& world) {
   std::vector<std::vector<BodyPart>> parts(world.actors().size());
@@ -1427,6 +1446,7 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     gl.BindTexture(GL_TEXTURE_2D, g.post_lightmap_texture);
   }
   if (use_cache) {
+    ++g.cache_reads;
     gl.ActiveTexture(GL_TEXTURE4);
     gl.BindTexture(GL_TEXTURE_2D, g.cache_texture);
   }
@@ -1490,11 +1510,15 @@ const Frame& Renderer::Render(const Eigen::Isometry3d& ego_pose,
     }
   };
   // The actors first: the ground and scenery behind them then fail the depth test before they
-  // are shaded. Their boxes are closed and seen from outside, so the faces turned away are
-  // hidden anyway: culled, they are not shaded before the faces in front cover them.
-  if (options_.cull_actor_back_faces) {
+  // are shaded. Their boxes are closed and, seen from outside, the faces turned away are hidden
+  // anyway: culled, they are not shaded before the faces in front cover them. Not when the eye is
+  // inside a box or so near one that the near plane may cut its faces (a pedestrian the car runs
+  // through): there the far faces show.
+  if (options_.cull_actor_back_faces &&
+      !NearOrInsideABox(eye, parts, kCullClearance * options_.near_m)) {
     gl.Enable(GL_CULL_FACE);
-    gl.CullFace(GL_BACK);  // Counter-clockwise fronts, GL's default, as Mesh::Quad winds them.
+    gl.FrontFace(GL_CCW);  // As Mesh::Quad winds them.
+    gl.CullFace(GL_BACK);
   }
   draw(kPlainSurface, kLampLoop, shadows, g.vao[1], 0, g.actor_count);
   gl.Disable(GL_CULL_FACE);

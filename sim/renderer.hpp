@@ -34,9 +34,11 @@
 /// is compiled in variants with each feature fixed; the shadow maps are looked up only inside the
 /// window where an actor's shadow can fall (Options::shadow_window); the headlights' light on the
 /// road, the pavement and the verges is read per pixel from a cache of their light on the ground
-/// plane and on the kerb's plane, filled again only when the body's height or tilt moves
-/// (Options::ground_headlight_cache); the street lamps' light on the ground, the kerbs' faces
-/// and the lamp posts is baked once (Options::baked_street_lamps).
+/// plane and on the kerb's plane, filled again once the body's height or tilt has moved and held
+/// still for a frame, and computed per fragment while they move (Options::ground_headlight_cache);
+/// the street lamps' light on the ground, the kerbs' faces and the lamp posts is baked once
+/// (Options::baked_street_lamps); the actors are drawn first, so that what they hide fails the
+/// depth test unshaded, with their faces turned away culled (Options::cull_actor_back_faces).
 ///
 /// Channels (FloatTarget): luminance = E_equiv (lux); depth = the distance from the camera centre
 /// to the surface along the pixel's ray (metres, +infinity where nothing is hit); object id = 0
@@ -173,6 +175,9 @@ class Renderer {
   [[nodiscard]] std::array<int, 4> shadow_window() const { return shadow_window_; }
   /// How often the headlight cache was filled (Options::ground_headlight_cache).
   [[nodiscard]] int64_t headlight_cache_passes() const;
+  /// How many frames read their ground's headlight light from the cache (the others, while the
+  /// body moved, computed it per fragment).
+  [[nodiscard]] int64_t headlight_cache_reads() const;
 
  private:
   struct Gl;

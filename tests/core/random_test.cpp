@@ -143,6 +143,69 @@ void ExpectNormal(Generator rng) {
   EXPECT_NEAR(sum2 / kN, 1.0, 5.0 * std::sqrt(2.0 / kN));
 }
 
+// The ziggurat written as one loop (a strip, its rectangle, then the tail or the wedge, again
+// from a new draw when rejected), on a table built as Ziggurat builds its own: the reference the
+// out-of-line slow path must agree with, deviate for deviate.
+class OneLoopZiggurat {
+ public:
+  OneLoopZiggurat() {
+    const double f_r = std::exp(-0.5 * kR * kR);
+    x_[0] = kArea / f_r;
+    x_[1] = kR;
+    f_[1] = f_r;
+    for (std::size_t i = 1; i + 1 < kLayers; ++i) {
+      f_[i + 1] = f_[i] + kArea / x_[i];
+      x_[i + 1] = f_[i + 1] < 1.0 ? std::sqrt(-2.0 * std::log(f_[i + 1])) : 0.0;
+    }
+    f_[kLayers] = 1.0;
+  }
+
+  template <class Generator>
+  double operator()(Generator& rng, int& slow) const {
+    while (true) {
+      const uint64_t bits = rng.NextU64();
+      const auto i = static_cast<std::size_t>(bits & (kLayers - 1));
+      const double sign = (bits & kLayers) != 0 ? -1.0 : 1.0;
+      const double x = static_cast<double>(bits >> 11) * 0x1.0p-53 * x_[i];
+      if (x < x_[i + 1]) return sign * x;
+      ++slow;
+      if (i == 0) {
+        while (true) {
+          const double a = -std::log(1.0 - rng.Uniform()) / kR;
+          const double b = -std::log(1.0 - rng.Uniform());
+          if (2.0 * b > a * a) return sign * (kR + a);
+        }
+      }
+      const double y = f_[i] + rng.Uniform() * (f_[i + 1] - f_[i]);
+      if (y < std::exp(-0.5 * x * x)) return sign * x;
+    }
+  }
+
+ private:
+  static constexpr std::size_t kLayers = 128;
+  static constexpr double kR = 3.442619855899;
+  static constexpr double kArea = 9.91256303526217e-3;
+  double x_[kLayers + 1] = {};
+  double f_[kLayers + 1] = {};
+};
+
+template <class Generator>
+void ExpectSameDeviates(Generator a, Generator b) {
+  const OneLoopZiggurat reference;
+  int slow = 0;
+  for (int k = 0; k < 1'000'000; ++k) {
+    const double expected = reference(b, slow);
+    ASSERT_EQ(ZigguratNormal(a), expected) << "deviate " << k;
+  }
+  // About 1 % of the draws leave the rectangles: the wedges and the tail were taken.
+  EXPECT_GT(slow, 5'000);
+}
+
+TEST(RandomTest, ZigguratGivesTheOneLoopReferencesDeviates) {
+  ExpectSameDeviates(Rng(7, "z"), Rng(7, "z"));
+  ExpectSameDeviates(SplitMix64(7, "z"), SplitMix64(7, "z"));
+}
+
 TEST(RandomTest, ZigguratNormalHasTheNormalDistribution) {
   ExpectNormal(Rng(4, "ziggurat"));
   ExpectNormal(SplitMix64(4, "ziggurat"));

@@ -668,24 +668,34 @@ TEST(RendererTest, TheShadowWindowChangesNoPixel) {
 // Culling the actors' faces turned away from the camera changes no pixel (their boxes are closed),
 // for a pedestrian walking, crossing and standing, a car-sized box, and a box
 // yawed by 30 degrees, each close enough to fill part of the image; and the culled faces are the
-// far ones: culling the near faces instead would show the inside of the boxes.
+// far ones: culling the near faces instead would show the inside of the boxes. With the eye inside
+// a box, or a box's face nearer than the near plane (a pedestrian the car runs through), the far
+// faces are what shows: culling stays off there, and the box still fills the image.
 TEST(RendererTest, CullingTheActorsBackFacesChangesNoPixel) {
   NOCTUA_CONTEXT_OR_SKIP(context, GlBackend::kAuto);
+  Scenario s = LitStreet(Headlights::kLowBeam);
+  s.actors.push_back(Pedestrian(0.0, 0.0));  // A slot for the parts given to Render.
+  // Where the world starts the ego (it stands still here), and its camera's x.
+  const Eigen::Isometry3d ego = World(s).ego().pose;
+  const double camera_x = ego.translation().x() + s.ego.camera.x_m;
   struct Case {
     const char* what;
     double x, y, yaw;
     ActorKind kind;
     PathKind path;
+    bool fills;  // The box fills the image.
   };
+  // x from the camera. The boxes are 4 m long, 1.8 m wide and 1.5 m tall, the camera 1.3 m up.
   const Case cases[] = {
-      {"walking near", 3.4, -0.5, 0.0, ActorKind::kPedestrian, PathKind::kAlong},
-      {"crossing", 3.0, 0.0, 0.0, ActorKind::kPedestrian, PathKind::kCrossing},
-      {"standing ahead", 3.2, 0.8, 0.0, ActorKind::kPedestrian, PathKind::kStatic},
-      {"box ahead", 6.0, 0.0, 0.0, ActorKind::kBox, PathKind::kStatic},
-      {"yawed box", 5.0, 0.8, 30.0 * kDeg, ActorKind::kBox, PathKind::kStatic},
+      {"walking near", 3.8, -0.5, 0.0, ActorKind::kPedestrian, PathKind::kAlong, false},
+      {"crossing", 3.4, 0.0, 0.0, ActorKind::kPedestrian, PathKind::kCrossing, false},
+      {"standing ahead", 3.6, 0.8, 0.0, ActorKind::kPedestrian, PathKind::kStatic, false},
+      {"box ahead", 6.4, 0.0, 0.0, ActorKind::kBox, PathKind::kStatic, false},
+      {"yawed box", 5.4, 0.8, 30.0 * kDeg, ActorKind::kBox, PathKind::kStatic, false},
+      {"eye inside a box", 0.2, 0.0, 0.0, ActorKind::kBox, PathKind::kStatic, true},
+      {"box face nearer than the near plane", 0.05 + 2.0, 0.0, 0.0, ActorKind::kBox,
+       PathKind::kStatic, true},
   };
-  Scenario s = LitStreet(Headlights::kLowBeam);
-  s.actors.push_back(Pedestrian(0.0, 0.0));  // A slot for the parts given to Render.
   Renderer culled(s, *context);
   Renderer::Options both_sides_options;
   both_sides_options.cull_actor_back_faces = false;
@@ -693,7 +703,7 @@ TEST(RendererTest, CullingTheActorsBackFacesChangesNoPixel) {
   for (const Case& c : cases) {
     Scenario with_actor = s;
     Actor& actor = with_actor.actors.back();
-    actor = Pedestrian(c.x, c.y);
+    actor = Pedestrian(camera_x + c.x, c.y);
     actor.kind = c.kind;
     actor.path.kind = c.path;
     actor.path.speed_mps = 1.4;
@@ -707,11 +717,13 @@ TEST(RendererTest, CullingTheActorsBackFacesChangesNoPixel) {
     World world(with_actor);
     for (int i = 0; i < 300; ++i) world.Step();  // Mid-stride.
     const std::vector<std::vector<BodyPart>> parts = {world.Parts(0)};
-    const Eigen::Isometry3d ego = world.ego().pose;
     const Frame a = culled.Render(ego, parts);
     const Frame b = both_sides.Render(ego, parts);
     const int seen = static_cast<int>(std::count(a.object.begin(), a.object.end(), 1u));
     EXPECT_GT(seen, 240 * 180 / 20) << c.what << ": the actor is too small to tell";
+    if (c.fills) {
+      EXPECT_EQ(seen, 240 * 180) << c.what << ": the box should fill the image";
+    }
     EXPECT_EQ(a.lux, b.lux) << c.what;
     EXPECT_EQ(a.depth_m, b.depth_m) << c.what;
     EXPECT_EQ(a.object, b.object) << c.what;
@@ -742,11 +754,14 @@ TEST(RendererTest, TheHeadlightCacheMatchesTheLightComputedPerFragment) {
     const Eigen::Isometry3d poses[] = {Pose(0.0, 0.0, 0.0), Pose(3.0, 0.2, 0.02), pitched,
                                        pitched_on};
     const int64_t passes_after[] = {1, 1, 1, 2};
+    const int64_t reads_after[] = {1, 2, 2, 3};
     for (int k = 0; k < 4; ++k) {
       const std::vector<float> a = cached.Render(poses[k], parts).lux;
       const std::vector<float> b = per_fragment.Render(poses[k], parts).lux;
       EXPECT_EQ(cached.headlight_cache_passes(), passes_after[k]) << "pose " << k;
+      EXPECT_EQ(cached.headlight_cache_reads(), reads_after[k]) << "pose " << k;
       EXPECT_EQ(per_fragment.headlight_cache_passes(), 0);
+      EXPECT_EQ(per_fragment.headlight_cache_reads(), 0);
       ASSERT_EQ(a.size(), b.size());
       double worst = 0.0;
       int lit = 0;

@@ -1,10 +1,11 @@
 // The conventional frame camera (ApsCamera) at 240 x 180 on a night scene of ready illuminance
 // images: 300 samples and 30 frames per simulated second, as noctua render feeds it at the sensor
 // defaults, as frames per second and the real-time factor. The scene is a log-normal texture
-// (about 0.1 to 30 lux) sliding at 100 px/s. The baseline in the same process draws each frame's
-// noise with the textbook samplers of Rng (Rng::Poisson, whose normal approximation above a mean
-// of 64 takes Marsaglia's polar method, and Rng::Normal for the read noise) on the same means:
-// the camera's own noise pass against it.
+// (about 0.1 to 30 lux) sliding at 100 px/s. The baseline in the same process draws the noise of
+// a second's 30 frames as the camera did before it had a noise pass of its own: the shot noise
+// from Rng::Poisson (whose normal approximation above a mean of 64 takes Marsaglia's polar method)
+// and the read noise from the ziggurat, both over Rng's mt19937_64, on the same means. It does
+// the frames' noise only, without the exposure's integration, which the camera's figure includes.
 
 #include <benchmark/benchmark.h>
 
@@ -60,9 +61,10 @@ void BM_ApsCamera_Night_240x180(benchmark::State& state) {
 }
 BENCHMARK(BM_ApsCamera_Night_240x180)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The baseline: one frame's noise from Rng's Poisson and polar normal, on the means of a 20 ms
-// exposure of the scene above (with the default dark current), quantised as the camera does.
-void BM_ApsNoise_RngPoissonPolar_240x180(benchmark::State& state) {
+// The baseline: 30 frames' noise as the camera drew it before (Rng::Poisson, the ziggurat over
+// Rng), on the means of a 20 ms exposure of the scene above (with the default dark current),
+// quantised as the camera does.
+void BM_ApsNoise_RngPoisson_240x180(benchmark::State& state) {
   const sim::ApsCamera::Params params;
   const sim::ApsCamera camera(kRes, params, 1);
   const std::vector<float> lux = Scene(0.0);
@@ -75,20 +77,26 @@ void BM_ApsNoise_RngPoissonPolar_240x180(benchmark::State& state) {
   std::vector<uint8_t> pixels(kRes.pixels());
   const double max_code = 255.0;
   double frames = 0.0;
+  double simulated_s = 0.0;
   for (auto _ : state) {
-    for (std::size_t i = 0; i < mean.size(); ++i) {
-      const double electrons =
-          std::min(static_cast<double>(rng.Poisson(mean[i])), params.full_well_electrons);
-      const double signal = electrons + params.read_noise_electrons * rng.Normal();
-      pixels[i] = static_cast<uint8_t>(std::clamp(
-          std::round(signal * params.gain_dn_per_electron + params.black_level_dn), 0.0, max_code));
+    for (int f = 0; f < 30; ++f) {
+      for (std::size_t i = 0; i < mean.size(); ++i) {
+        const double electrons =
+            std::min(static_cast<double>(rng.Poisson(mean[i])), params.full_well_electrons);
+        const double signal = electrons + params.read_noise_electrons * ZigguratNormal(rng);
+        pixels[i] = static_cast<uint8_t>(
+            std::clamp(std::round(signal * params.gain_dn_per_electron + params.black_level_dn),
+                       0.0, max_code));
+      }
+      benchmark::DoNotOptimize(pixels.data());
+      frames += 1.0;
     }
-    benchmark::DoNotOptimize(pixels.data());
-    frames += 1.0;
+    simulated_s += 1.0;
   }
   state.counters["frames_per_s"] = benchmark::Counter(frames, benchmark::Counter::kIsRate);
+  state.counters["real_time_factor"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ApsNoise_RngPoissonPolar_240x180)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ApsNoise_RngPoisson_240x180)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace noctua::bench

@@ -46,6 +46,7 @@ void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shado
   int64_t frames = 0;
   double window_share = 0.0;
   const int64_t cache_passes_before = renderer.headlight_cache_passes();
+  const int64_t cache_reads_before = renderer.headlight_cache_reads();
   for (auto _ : state) {
     state.PauseTiming();
     // The first 6 s of the drive over and over (the crossing pedestrian arrives at 6 s).
@@ -61,6 +62,11 @@ void RenderNightStreet(benchmark::State& state, sim::Headlights beam, bool shado
   // The share of the frames that filled the headlight cache again.
   state.counters["headlight_cache_passes_per_frame"] =
       frames > 0 ? static_cast<double>(renderer.headlight_cache_passes() - cache_passes_before) /
+                       static_cast<double>(frames)
+                 : 0.0;
+  // The share of the frames that read the cache (the others computed the light per fragment).
+  state.counters["headlight_cache_reads_per_frame"] =
+      frames > 0 ? static_cast<double>(renderer.headlight_cache_reads() - cache_reads_before) /
                        static_cast<double>(frames)
                  : 0.0;
   // The share of the image in which the frames looked the shadow maps up.
