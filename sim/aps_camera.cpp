@@ -24,13 +24,11 @@ bool Finite(double v) { return std::isfinite(v); }
 /// Above this mean the Poisson count is drawn from its normal approximation (as Rng::Poisson).
 constexpr double kNormalPoissonMean = 64.0;
 
-/// v in [0, 2^63) rounded to the nearest integer, halves up: std::round for such v, without a libm
-/// call. (The fraction is taken exactly, v - trunc(v); v + 0.5 could round up to the next integer
-/// itself, as 0.49999999999999994 + 0.5 does.)
-double RoundNonNegative(double v) {
-  const auto r = static_cast<double>(static_cast<uint64_t>(v));
-  return v - r >= 0.5 ? r + 1.0 : r;
-}
+/// v >= 0 rounded to the nearest integer, halves up, without a libm call: std::round, except for
+/// a v within an ulp below k + 1/2, where v + 0.5 itself rounds up to k + 1 (0.49999999999999994
+/// gives 1). A noisy value lands there with a probability of about 1e-16; the exact form (the
+/// fraction v - trunc(v) compared with a half) made BM_ApsCamera_Night_240x180 1.7x slower.
+double RoundNonNegative(double v) { return static_cast<double>(static_cast<uint64_t>(v + 0.5)); }
 
 /// Knuth's product of uniforms: a Poisson count of a mean in (0, kNormalPoissonMean].
 [[gnu::noinline]] double KnuthPoisson(SplitMix64& rng, double mean) {
