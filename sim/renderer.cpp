@@ -45,7 +45,8 @@ constexpr double kShadowBiasM = 0.02;
 // The headlight cache is used for the pavement and verges only with the camera this far above
 // the kerb's plane at least (so that its rays meet that plane in front of it).
 constexpr double kKerbCacheClearanceM = 0.05;
-// The headlight cache is filled again once the body's height or tilt moved by more than these.
+// The headlight cache holds while the body's height and tilt stay within these of where it was
+// filled; a frame whose body moved less than these since the last one counts as still.
 constexpr double kCacheHeightM = 1e-6;
 constexpr double kCacheTiltRad = 1e-9;
 // Culling stays off while the eye is within this many near-plane distances of an actor's box: the
