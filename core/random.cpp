@@ -38,15 +38,7 @@ uint64_t Rng::Poisson(double mean) {
     const double x = std::round(Normal(mean, std::sqrt(mean)));
     return x < 0.0 ? 0 : static_cast<uint64_t>(x);
   }
-  // Knuth's multiplication method.
-  const double limit = std::exp(-mean);
-  uint64_t k = 0;
-  double p = Uniform();
-  while (p > limit) {
-    ++k;
-    p *= Uniform();
-  }
-  return k;
+  return KnuthPoisson(*this, mean);
 }
 
 const Ziggurat& Ziggurat::Get() {

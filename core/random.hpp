@@ -75,6 +75,21 @@ class SplitMix64 {
   uint64_t state_;
 };
 
+/// A Poisson count of a small mean (> 0; used up to 64) by Knuth's product of uniforms, from any
+/// generator with Uniform() (Rng, SplitMix64): the count of uniforms whose running product stays
+/// above exp(-mean).
+template <class Generator>
+[[nodiscard]] uint64_t KnuthPoisson(Generator& rng, double mean) {
+  const double limit = std::exp(-mean);
+  uint64_t k = 0;
+  double p = rng.Uniform();
+  while (p > limit) {
+    ++k;
+    p *= rng.Uniform();
+  }
+  return k;
+}
+
 /// A std::mt19937_64 (whose output the standard fixes) with portable distributions.
 class Rng {
  public:

@@ -30,16 +30,10 @@ constexpr double kNormalPoissonMean = 64.0;
 /// fraction v - trunc(v) compared with a half) made BM_ApsCamera_Night_240x180 1.7x slower.
 double RoundNonNegative(double v) { return static_cast<double>(static_cast<uint64_t>(v + 0.5)); }
 
-/// Knuth's product of uniforms: a Poisson count of a mean in (0, kNormalPoissonMean].
-[[gnu::noinline]] double KnuthPoisson(SplitMix64& rng, double mean) {
-  const double limit = std::exp(-mean);
-  double k = 0.0;
-  double p = rng.Uniform();
-  while (p > limit) {
-    k += 1.0;
-    p *= rng.Uniform();
-  }
-  return k;
+/// A Poisson count of a mean in (0, kNormalPoissonMean], out of line so that the noise pass's
+/// common case (the ziggurat) keeps its registers.
+[[gnu::noinline]] double SmallMeanPoisson(SplitMix64& rng, double mean) {
+  return static_cast<double>(KnuthPoisson(rng, mean));
 }
 
 }  // namespace
@@ -226,7 +220,7 @@ void ApsCamera::Complete(int64_t k) {
   const Ziggurat& ziggurat = Ziggurat::Get();
   for (std::size_t i = 0; i < n; ++i) {
     const double m = mean[i];
-    shot[i] = m > kNormalPoissonMean ? ziggurat(rng_) : (m > 0.0 ? KnuthPoisson(rng_, m) : 0.0);
+    shot[i] = m > kNormalPoissonMean ? ziggurat(rng_) : (m > 0.0 ? SmallMeanPoisson(rng_, m) : 0.0);
     read[i] = read_noise > 0.0 ? ziggurat(rng_) : 0.0;
   }
   double sum_electrons = 0.0;
