@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -348,6 +349,71 @@ TEST(LcHarrisTest, PatchesMatchTheDefinitionForEveryWindowAndKernel) {
     }
     EXPECT_GT(scored, 1000u);
   }
+}
+
+// The AVX2 kernel answers a selection from the cells' ages (events since each fired), held in
+// 16 bits, while its threshold is at most 32766 events old, and from the 32-bit arrival indices
+// beyond; the portable kernel always from the indices. Events spread uniformly over the sensor put
+// the 25th newest pixel of a 9x9 window about 27,000 events back (43,200 pixels x 2 polarities / 81
+// x 25), so both sides of that boundary, and thresholds on it, occur often.
+TEST(LcHarrisTest, KernelsAgreeWhenTheNewestPixelsAreOlderThanTheAgeRange) {
+  constexpr int kWindow = 9;
+  constexpr int kRecent = 25;
+  constexpr int32_t kAgeRange = 32766;
+  Rng rng(77, "lc-harris-age-range");
+  std::vector<Event> events;
+  int64_t t = 0;
+  for (int i = 0; i < 150000; ++i) {
+    t += static_cast<int64_t>(rng.Below(2));
+    events.push_back({t, static_cast<uint16_t>(rng.Below(240)),
+                      static_cast<uint16_t>(rng.Below(180)), rng.Bernoulli(0.5)});
+  }
+  std::vector<LcHarris> detectors;
+  for (const LcScore score : {LcScore::kPaperLiteral, LcScore::kCorrected}) {
+    for (const LcKernelIsa isa : {LcKernelIsa::kFastest, LcKernelIsa::kPortable}) {
+      LcHarris::Params p;
+      p.score = score;
+      p.kernel = isa;
+      detectors.emplace_back(kDavis240, p);
+    }
+  }
+  // The age of each scored event's selection threshold, from the pixels' arrivals directly.
+  std::vector<int64_t> arrival(2 * 240 * 180, 0);
+  std::vector<int64_t> window;
+  std::size_t old = 0;
+  std::size_t young = 0;
+  std::size_t on_the_boundary = 0;
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    const Event& e = events[i];
+    const auto index = static_cast<int64_t>(i) + 1;
+    const std::size_t plane = e.on ? 240 * 180 : 0;
+    arrival[plane + e.y * 240u + e.x] = index;
+    double scores[4];
+    for (std::size_t d = 0; d < detectors.size(); ++d) scores[d] = detectors[d].Score(e);
+    ASSERT_EQ(scores[1], scores[0]) << "event " << i;
+    ASSERT_EQ(scores[3], scores[2]) << "event " << i;
+    ASSERT_EQ(detectors[1].last_patch(), detectors[0].last_patch()) << "event " << i;
+    ASSERT_EQ(detectors[3].last_patch(), detectors[2].last_patch()) << "event " << i;
+    if (scores[0] == kNoCornerScore) continue;
+    window.clear();
+    for (int r = -kWindow / 2; r <= kWindow / 2; ++r) {
+      for (int c = -kWindow / 2; c <= kWindow / 2; ++c) {
+        const int64_t a = arrival[plane + static_cast<std::size_t>(e.y + r) * 240u +
+                                  static_cast<std::size_t>(e.x + c)];
+        if (a > 0) window.push_back(a);
+      }
+    }
+    ASSERT_GE(window.size(), static_cast<std::size_t>(kRecent));
+    std::nth_element(window.begin(), window.begin() + (kRecent - 1), window.end(),
+                     std::greater<>());
+    const int64_t age = index - window[kRecent - 1];
+    if (age > kAgeRange) ++old;
+    if (age <= kAgeRange) ++young;
+    if (age >= kAgeRange - 200 && age <= kAgeRange + 200) ++on_the_boundary;
+  }
+  EXPECT_GT(old, 5000u);
+  EXPECT_GT(young, 5000u);
+  EXPECT_GT(on_the_boundary, 100u);
 }
 
 TEST(LcHarrisTest, ScoresMatchDirectComputationOnRandomPatches) {
