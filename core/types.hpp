@@ -36,6 +36,12 @@ struct Resolution {
   friend bool operator==(const Resolution&, const Resolution&) = default;
 };
 
+/// The largest sensor side noctua accepts, in pixels: above every event camera made (the largest
+/// are 1280 x 960), and small enough that the per-pixel state of the stages fits in memory. A
+/// larger size, read from a damaged header or given by mistake, is an error rather than gigabytes
+/// of buffers.
+inline constexpr int kMaxSensorSide = 4096;
+
 /// The DAVIS-240's pixel array, the project's default sensor.
 inline constexpr Resolution kDavis240{240, 180};
 

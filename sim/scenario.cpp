@@ -12,6 +12,7 @@
 
 #include "core/check.hpp"
 #include "core/random.hpp"
+#include "core/types.hpp"
 #include "sim/scenario_yaml.hpp"
 
 namespace noctua::sim {
@@ -573,8 +574,8 @@ CameraMount ReadCamera(const Node& node, const std::string& path) {
   m.Scaled("pitch_deg", cam.pitch_rad, yaml::Between(-90.0, 90.0), kRadPerDeg);
   m.Scaled("yaw_deg", cam.yaw_rad, yaml::Between(-180.0, 180.0), kRadPerDeg);
   m.Scaled("roll_deg", cam.roll_rad, yaml::Between(-180.0, 180.0), kRadPerDeg);
-  m.Int("width_px", cam.width_px, yaml::Between(1.0, 65535.0));
-  m.Int("height_px", cam.height_px, yaml::Between(1.0, 65535.0));
+  m.Int("width_px", cam.width_px, yaml::Between(1.0, kMaxSensorSide));
+  m.Int("height_px", cam.height_px, yaml::Between(1.0, kMaxSensorSide));
   m.Scaled("focal_length_mm", cam.focal_length_m, yaml::Above(0.0), 1e-3);
   m.Scaled("pixel_pitch_um", cam.pixel_pitch_m, yaml::Above(0.0), 1e-6);
   if (const Node* d = m.Get("distortion")) {

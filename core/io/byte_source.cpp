@@ -8,12 +8,20 @@
 
 namespace noctua::io {
 
+void RequireExisting(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (std::filesystem::exists(status)) return;
+  if (ec && ec != std::errc::no_such_file_or_directory) {
+    throw FormatError(path.string() + ": cannot open: " + ec.message());
+  }
+  throw FormatError(path.string() + ": no such file");
+}
+
 ByteSource::ByteSource(const std::filesystem::path& path, std::size_t buffer_bytes)
     : path_(path), buffer_(buffer_bytes) {
+  RequireExisting(path);
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    throw FormatError(path.string() + ": no such file");
-  }
   if (std::filesystem::is_directory(path, ec)) {
     throw FormatError(path.string() + ": is a directory, expected an event file");
   }

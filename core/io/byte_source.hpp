@@ -11,6 +11,11 @@
 
 namespace noctua::io {
 
+/// Throws FormatError unless path names something that exists: "no such file" when it does not,
+/// and the system's reason (e.g. "Permission denied" for a folder that may not be entered) when
+/// it cannot be looked up.
+void RequireExisting(const std::filesystem::path& path);
+
 /// Reads a file through a fixed-size buffer; memory stays bounded whatever the file's size.
 class ByteSource {
  public:

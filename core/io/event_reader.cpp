@@ -68,6 +68,15 @@ Resolution EventReader::ResolveResolution(const std::filesystem::path& path,
                                           std::optional<Resolution> from_file,
                                           const ReaderOptions& options,
                                           std::optional<Resolution> fallback) {
+  const auto check_size = [&path](const Resolution& r, const char* source) {
+    if (r.width > kMaxSensorSide || r.height > kMaxSensorSide) {
+      throw FormatError(path.string() + ": " + source + " a sensor of " + r.ToString() +
+                        " pixels; expected at most " + std::to_string(kMaxSensorSide) + "x" +
+                        std::to_string(kMaxSensorSide) + " (a damaged header?)");
+    }
+  };
+  if (from_file && from_file->valid()) check_size(*from_file, "the file says");
+  if (options.resolution) check_size(*options.resolution, "asked for");
   if (from_file && from_file->valid()) {
     if (options.resolution && *options.resolution != *from_file) {
       throw FormatError(path.string() + ": the file says the sensor is " + from_file->ToString() +

@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "core/check.hpp"
+#include "core/io/byte_source.hpp"
 #include "core/io/event_reader.hpp"
 #include "core/io/hdf5_handle.hpp"
 #include "core/io/readers.hpp"
@@ -230,8 +231,7 @@ class FrameReader {
 
   FrameFile Read() {
     detail::SilenceHdf5Errors();
-    std::error_code ec;
-    if (!std::filesystem::exists(path_, ec)) Fail("no such file");
+    RequireExisting(path_);
     if (H5Fis_hdf5(path_.c_str()) <= 0) Fail("not an HDF5 file (no HDF5 signature)");
     file_ = Handle(H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
     if (!file_.valid()) Fail("cannot open the HDF5 file (damaged or truncated?)");

@@ -34,6 +34,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/io/byte_source.hpp"
 #include "core/io/hdf5_handle.hpp"
 #include "core/io/readers.hpp"
 
@@ -47,8 +48,7 @@ constexpr Resolution kMvsecSensor{346, 260};
 
 H5Handle OpenFile(const std::filesystem::path& path) {
   SilenceHdf5Errors();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw FormatError(path.string() + ": no such file");
+  RequireExisting(path);
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw FormatError(path.string() + ": not an HDF5 file (no HDF5 signature)");
   }

@@ -85,6 +85,18 @@ TEST(ProcessCliTest, WritesConsistentOutputs) {
   EXPECT_TRUE(std::is_sorted(corners.begin(), corners.end(),
                              [](const Event& a, const Event& b) { return a.t < b.t; }));
 
+  // The panels show one slice: its events and corners as its detections line counts them, and
+  // the raw events over its time.
+  const auto& panel = summary["panel"];
+  ASSERT_TRUE(panel["slice"].is_number()) << summary.dump();
+  const auto shown = nlohmann::json::parse(lines.at(panel["slice"].get<std::size_t>()));
+  EXPECT_EQ(shown["slice"], panel["slice"]);
+  EXPECT_EQ(panel["filtered_events"], shown["events"]);
+  EXPECT_EQ(panel["corner_events"], shown["corners"]);
+  EXPECT_EQ(panel["objects"], shown["objects"].size());
+  EXPECT_EQ(summary["panel_window_us"][0], shown["t_begin_us"]);
+  EXPECT_GE(panel["raw_events"].get<uint64_t>(), panel["filtered_events"].get<uint64_t>());
+
   // panels.png: a PNG with four 480 x 360 panels side by side and a caption strip.
   std::ifstream png(out / "panels.png", std::ios::binary);
   unsigned char header[24] = {};

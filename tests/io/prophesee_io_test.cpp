@@ -241,6 +241,13 @@ TEST(PropheseeEvt2Test, SensorSizeRulesAndErrors) {
       FormatErrorOf([&] { OpenEvents(hd, vga); }).find("the file says the sensor is 1280x720"),
       std::string::npos);
 
+  // A damaged geometry line claiming a huge sensor.
+  const auto huge = TempFile("huge.raw", "% evt 2.0\n% geometry 60000x60000\n" + events);
+  EXPECT_NE(FormatErrorOf([&] { OpenEvents(huge); })
+                .find("huge.raw: the file says a sensor of 60000x60000 pixels; expected at most "
+                      "4096x4096"),
+            std::string::npos);
+
   // Malformed geometry.
   const auto bad = TempFile("badgeom.raw", "% evt 2.0\n% geometry 640by480\n" + events);
   const std::string msg = FormatErrorOf([&] { OpenEvents(bad); });

@@ -146,6 +146,30 @@ TEST(TextIoTest, OffSensorEventIsAnError) {
 
 TEST(TextIoTest, MissingAndUnknownFiles) {
   EXPECT_THROW(OpenEvents("/nonexistent/file.txt"), FormatError);
+  // A path that cannot be looked up says why, rather than "no such file" (here a file stands
+  // where a folder should; a folder without search permission gives "Permission denied").
+  const auto plain = TempFile("plain.txt", "0.1 1 2 1\n");
+  try {
+    OpenEvents(plain / "events.txt");
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("plain.txt/events.txt: cannot open: Not a directory"),
+              std::string::npos)
+        << e.what();
+  }
+  // A sensor size no camera has is refused before anything is allocated for it.
+  ReaderOptions huge;
+  huge.resolution = Resolution{60000, 60000};
+  try {
+    OpenEvents(plain, huge);
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_NE(
+        std::string(e.what()).find(
+            "plain.txt: asked for a sensor of 60000x60000 pixels; expected at most 4096x4096"),
+        std::string::npos)
+        << e.what();
+  }
   const auto junk = TempFile("junk.bin", std::string("\x01\x02\x03 hello", 9));
   try {
     OpenEvents(junk);

@@ -61,8 +61,15 @@ cv::Mat PanelRenderer::Render(const std::string& caption) const {
                         static_cast<int>(corners_.size()), static_cast<int>(objects_.size())};
   for (int i = 0; i < 4; ++i) {
     const std::string label = std::string(titles[i]) + ": " + std::to_string(counts[i]);
-    cv::putText(panels[static_cast<std::size_t>(i)], label, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+    // The label sits on a dark band of its own, so that no event or box drawn under it hides it.
+    int baseline = 0;
+    const cv::Size text = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, &baseline);
+    cv::Mat& panel = panels[static_cast<std::size_t>(i)];
+    const cv::Rect band(0, 0, std::min(text.width + 16, panel.cols),
+                        std::min(20 + baseline + 4, panel.rows));
+    panel(band).setTo(cv::Scalar(0, 0, 0));
+    cv::putText(panel, label, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1,
+                cv::LINE_AA);
     cv::rectangle(panels[static_cast<std::size_t>(i)], {0, 0},
                   {panels[0].cols - 1, panels[0].rows - 1}, cv::Scalar(90, 90, 90), 1);
   }

@@ -40,8 +40,9 @@ Resolution ParseSensor(const std::string& s) {
   char x = 0;
   char extra = 0;
   if (std::sscanf(s.c_str(), "%d%c%d%c", &r.width, &x, &r.height, &extra) != 3 || x != 'x' ||
-      !r.valid()) {
-    throw Error("--sensor: expected WIDTHxHEIGHT such as 240x180, got '" + s + "'");
+      !r.valid() || r.width > kMaxSensorSide || r.height > kMaxSensorSide) {
+    throw Error("--sensor: expected WIDTHxHEIGHT such as 240x180, each side 1.." +
+                std::to_string(kMaxSensorSide) + ", got '" + s + "'");
   }
   return r;
 }
@@ -105,11 +106,15 @@ void RunProcess(const ProcessOptions& opts) {
     frame.Clear();
   };
 
+  // The panel window: one slice, found again by its index in the second pass.
   struct Best {
     uint64_t object_events = 0;
     std::size_t events = 0;
+    std::optional<uint64_t> slice;
     int64_t t_begin = 0;
     int64_t t_end = -1;
+    int64_t t_first = 0;  ///< Times of the slice's first and last events.
+    int64_t t_last = -1;
     std::vector<Object> objects;
   } best;
   uint64_t events_in = 0;
@@ -141,7 +146,8 @@ void RunProcess(const ProcessOptions& opts) {
     // The panel window: the slice with the most object events, else the largest slice.
     if (object_events > best.object_events ||
         (best.object_events == 0 && events.size() > best.events)) {
-      best = {object_events, events.size(), r.slice.t_begin_us, r.slice.t_end_us, r.objects};
+      best = {object_events,    events.size(),    r.slice.index,   r.slice.t_begin_us,
+              r.slice.t_end_us, events.front().t, events.back().t, r.objects};
     }
     if (opts.video) slice_objects.emplace_back(r.slice.t_end_us, r.objects);
   };
@@ -196,44 +202,68 @@ void RunProcess(const ProcessOptions& opts) {
   const double wall = SecondsSince(start);
   if (video) video->release();
 
-  // Pass 2: the same deterministic run again, keeping the events of the panel window.
+  // Pass 2: the same deterministic run again, keeping the panel window's slice: its filtered
+  // events and its corners exactly as detections.jsonl counts them, and the raw events over the
+  // time from its first event to its last.
   PanelRenderer panels(res, scale);
-  {
+  nlohmann::json panel_counts = {{"slice", nullptr},
+                                 {"raw_events", 0},
+                                 {"filtered_events", 0},
+                                 {"corner_events", 0},
+                                 {"objects", best.objects.size()}};
+  if (best.slice) {
     auto again = io::OpenEvents(opts.input, reader_options);
     Pipeline replay(res, params);
-    // With no slice at all (an empty recording) the window [0, -1] holds no event.
-    const int64_t t0 = best.t_begin;
-    const int64_t t1 = best.t_end;
-    while (true) {
+    std::vector<Event> pending_corners;  // corners of the replay not yet matched to a slice
+    std::size_t matched = 0;
+    std::vector<Event> slice_corners;
+    bool shown = false;
+    const auto on_replay_slice = [&](const SliceReport& r, EventSpan events) {
+      // The corners are a subsequence of the filtered stream, which the slices partition in
+      // order (the pipeline counts each slice's corners the same way).
+      const bool wanted = r.slice.index == *best.slice;
+      for (const Event& e : events) {
+        if (matched < pending_corners.size() && pending_corners[matched] == e) {
+          if (wanted) slice_corners.push_back(pending_corners[matched]);
+          ++matched;
+        }
+      }
+      if (wanted) {
+        panels.AddFiltered(events);
+        panels.AddCorners(slice_corners);
+        panel_counts["slice"] = r.slice.index;
+        panel_counts["filtered_events"] = events.size();
+        panel_counts["corner_events"] = slice_corners.size();
+        shown = true;
+      }
+    };
+    while (!shown || (!chunk.empty() && chunk.back().t <= best.t_last)) {
       chunk.clear();
       if (again->Read(chunk, kChunk) == 0) break;
-      filtered.clear();
-      corners.clear();
-      replay.Process(chunk, nullptr, &filtered, &corners);
-      auto window = [t0, t1](const std::vector<Event>& v) {
-        const auto b = std::lower_bound(v.begin(), v.end(), t0,
-                                        [](const Event& e, int64_t t) { return e.t < t; });
-        const auto e =
-            std::upper_bound(b, v.end(), t1, [](int64_t t, const Event& ev) { return t < ev.t; });
-        return EventSpan(v).subspan(static_cast<std::size_t>(b - v.begin()),
-                                    static_cast<std::size_t>(e - b));
-      };
-      if (!chunk.empty() && chunk.front().t <= t1 && chunk.back().t >= t0) {
-        panels.AddRaw(window(chunk));
-        panels.AddFiltered(window(filtered));
-        panels.AddCorners(window(corners));
+      if (!shown) {
+        replay.Process(chunk, on_replay_slice, nullptr, &pending_corners);
+        pending_corners.erase(pending_corners.begin(),
+                              pending_corners.begin() + static_cast<long>(matched));
+        matched = 0;
       }
-      if (chunk.back().t > t1) break;  // past the window: the rest is not needed
+      const auto b = std::lower_bound(chunk.begin(), chunk.end(), best.t_first,
+                                      [](const Event& e, int64_t t) { return e.t < t; });
+      const auto e = std::upper_bound(b, chunk.end(), best.t_last,
+                                      [](int64_t t, const Event& ev) { return t < ev.t; });
+      panels.AddRaw(EventSpan(chunk).subspan(static_cast<std::size_t>(b - chunk.begin()),
+                                             static_cast<std::size_t>(e - b)));
+      panel_counts["raw_events"] =
+          panel_counts["raw_events"].get<uint64_t>() + static_cast<uint64_t>(e - b);
     }
-    panels.SetObjects(best.objects);
-    char caption[160];
-    std::snprintf(caption, sizeof caption, "%s  window %.3f .. %.3f ms",
-                  opts.input.filename().c_str(), static_cast<double>(best.t_begin) / 1000.0,
-                  static_cast<double>(best.t_end) / 1000.0);
-    const std::filesystem::path png_tmp = staged.Path("panels.png");
-    NOCTUA_THROW_UNLESS(cv::imwrite(png_tmp.string(), panels.Render(caption)),
-                        out.string() << ": cannot write panels.png");
+    if (!shown) replay.Finish(on_replay_slice);  // the window is the last, flushed slice
   }
+  panels.SetObjects(best.objects);
+  char caption[160];
+  std::snprintf(caption, sizeof caption, "%s  window %.3f .. %.3f ms",
+                opts.input.filename().c_str(), static_cast<double>(best.t_begin) / 1000.0,
+                static_cast<double>(best.t_end) / 1000.0);
+  NOCTUA_THROW_UNLESS(cv::imwrite(staged.Path("panels.png").string(), panels.Render(caption)),
+                      out.string() << ": cannot write panels.png");
 
   const PipelineCounters c = pipeline.counters();
   nlohmann::json warnings = reader->warnings();
@@ -260,6 +290,7 @@ void RunProcess(const ProcessOptions& opts) {
         {"mean",
          c.slices > 0 ? c.sum_latency_seconds / static_cast<double>(c.slices) * 1e6 : 0.0}}},
       {"panel_window_us", {best.t_begin, best.t_end}},
+      {"panel", panel_counts},
       {"params", PipelineParamsJson(params)},
       {"reader_warnings", warnings},
       {"outputs", {"summary.json", "detections.jsonl", "corners.txt", "panels.png"}},
