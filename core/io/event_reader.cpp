@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
+#include <limits>
 #include <sstream>
 
 #include "core/io/byte_source.hpp"
@@ -152,7 +154,9 @@ Format DetectFormat(const std::filesystem::path& path) {
                     "EVT 2.0/3.0 .raw, .dat or .npy)");
 }
 
-std::unique_ptr<EventReader> OpenEvents(const std::filesystem::path& path,
+namespace {
+
+std::unique_ptr<EventReader> OpenFormat(const std::filesystem::path& path,
                                         const ReaderOptions& options) {
   const Format format = options.format ? *options.format : DetectFormat(path);
   switch (format) {
@@ -174,6 +178,95 @@ std::unique_ptr<EventReader> OpenEvents(const std::filesystem::path& path,
       return detail::OpenNpy(path, options);
   }
   throw FormatError(path.string() + ": unknown format");
+}
+
+/// n with a comma between each group of three digits.
+std::string Thousands(uint64_t n) {
+  const std::string digits = std::to_string(n);
+  std::string s;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) s += ',';
+    s += digits[i];
+  }
+  return s;
+}
+
+/// Passes a reader's events through unchanged and, at the end of the stream, adds to its
+/// warnings where time ran backwards or jumped implausibly far: damaged timestamps, which every
+/// decoder otherwise takes as they come (the stages assume events in time order).
+class TimeCheckedReader final : public EventReader {
+ public:
+  explicit TimeCheckedReader(std::unique_ptr<EventReader> inner)
+      : EventReader(inner->path(), inner->format(), inner->resolution()),
+        inner_(std::move(inner)) {}
+
+  std::size_t Read(std::vector<Event>& out, std::size_t max_events) override {
+    const std::size_t before = out.size();
+    const std::size_t n = inner_->Read(out, max_events);
+    for (std::size_t i = before; i < before + n; ++i) Check(out[i].t);
+    const auto& inner_warnings = inner_->warnings();
+    for (; copied_ < inner_warnings.size(); ++copied_) Warn(inner_warnings[copied_]);
+    if (n == 0 && !reported_) Report();
+    return n;
+  }
+
+ private:
+  void Check(int64_t t) {
+    ++index_;
+    if (index_ > 1) {
+      if (t < latest_) {
+        if (backward_++ == 0) first_backward_ = {index_, t, latest_};
+      } else if (static_cast<uint64_t>(t) - static_cast<uint64_t>(latest_) >
+                 static_cast<uint64_t>(kImplausibleGapUs)) {
+        if (gaps_++ == 0) first_gap_ = {index_, t, latest_};
+      }
+    }
+    latest_ = std::max(latest_, t);
+  }
+
+  void Report() {
+    reported_ = true;
+    if (backward_ > 0) {
+      Warn(path_.string() + ": " + Thousands(backward_) +
+           " event(s) earlier than an event before them (the first, event " +
+           Thousands(first_backward_.index) + ", at t = " + std::to_string(first_backward_.t) +
+           " us after t = " + std::to_string(first_backward_.before) +
+           " us): the stream is not in time order, which the stages assume (damaged "
+           "timestamps?)");
+    }
+    if (gaps_ > 0) {
+      Warn(path_.string() + ": " + Thousands(gaps_) + " gap(s) of more than " +
+           std::to_string(kImplausibleGapUs / 60'000'000) +
+           " minutes between consecutive events (the first before event " +
+           Thousands(first_gap_.index) + ", from t = " + std::to_string(first_gap_.before) +
+           " to " + std::to_string(first_gap_.t) + " us): damaged timestamps?");
+    }
+  }
+
+  /// No sensor is silent for ten minutes: its own noise fires every few seconds per pixel.
+  static constexpr int64_t kImplausibleGapUs = 10 * 60'000'000LL;
+
+  struct Where {
+    uint64_t index = 0;  ///< 1-based event number.
+    int64_t t = 0;
+    int64_t before = 0;  ///< The latest time before it.
+  };
+  std::unique_ptr<EventReader> inner_;
+  std::size_t copied_ = 0;
+  uint64_t index_ = 0;
+  int64_t latest_ = std::numeric_limits<int64_t>::min();
+  uint64_t backward_ = 0;
+  uint64_t gaps_ = 0;
+  Where first_backward_;
+  Where first_gap_;
+  bool reported_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<EventReader> OpenEvents(const std::filesystem::path& path,
+                                        const ReaderOptions& options) {
+  return std::make_unique<TimeCheckedReader>(OpenFormat(path, options));
 }
 
 std::vector<Event> ReadAllEvents(const std::filesystem::path& path, const ReaderOptions& options,

@@ -93,7 +93,9 @@ class EventReader {
 /// Detects the format from the file's first bytes (magic numbers, headers, then text).
 Format DetectFormat(const std::filesystem::path& path);
 
-/// Opens a reader for path; throws FormatError for a missing, unreadable or unknown file.
+/// Opens a reader for path; throws FormatError for a missing, unreadable or unknown file. At the
+/// end of the stream its warnings also say where time ran backwards or jumped by more than ten
+/// minutes between two events (damaged timestamps); the events themselves pass unchanged.
 std::unique_ptr<EventReader> OpenEvents(const std::filesystem::path& path,
                                         const ReaderOptions& options = {});
 

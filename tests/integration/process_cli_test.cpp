@@ -142,6 +142,17 @@ TEST(ProcessCliTest, BadInputExitsWithTwoAndAClearMessage) {
   EXPECT_NE(missing.output.find("/nonexistent/recording.aedat: no such file"), std::string::npos)
       << missing.output;
 
+  // Damaged timestamps are processed as they come, and said so on stderr.
+  const fs::path backwards = fs::path(::testing::TempDir()) / "backwards.txt";
+  std::ofstream(backwards) << "0.001 10 10 1\n0.003 11 10 1\n0.002 12 10 0\n";
+  const testing::CliRun order = Noctua("process " + backwards.string() + " --quiet --out " +
+                                       Out("process-backwards").string());
+  EXPECT_EQ(order.exit_code, 0) << order.output;
+  EXPECT_NE(order.output.find("noctua: note: " + backwards.string() +
+                              ": 1 event(s) earlier than an event before them"),
+            std::string::npos)
+      << order.output;
+
   const fs::path junk = fs::path(::testing::TempDir()) / "junk.bin";
   std::ofstream(junk, std::ios::binary) << std::string("\x01\x02\x03\x04 not events", 16);
   const testing::CliRun unknown =

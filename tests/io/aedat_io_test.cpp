@@ -245,7 +245,11 @@ TEST(Aedat2Test, HandMadeDavisWordsWrapAndPartialWord) {
   EXPECT_EQ(ev[3], (Event{(int64_t{1} << 32) + 0x10, 228, 158, false}));
   std::string all;
   for (const auto& w : reader->warnings()) all += w + "\n";
-  EXPECT_EQ(reader->warnings().size(), 3u) << all;
+  EXPECT_EQ(reader->warnings().size(), 4u) << all;
+  // The hand-made wrap jumps from t = 200 us to 2^32 - 256 us: a gap no sensor has.
+  EXPECT_HAS(all,
+             "hand.aedat: 1 gap(s) of more than 10 minutes between consecutive events (the first "
+             "before event 3, from t = 200 to 4294967040 us): damaged timestamps?");
   EXPECT_HAS(all, "5 bytes of a partial 8-byte word");
   EXPECT_HAS(all, "1 incomplete IMU sample(s)");
   EXPECT_HAS(all, "after 3 words");

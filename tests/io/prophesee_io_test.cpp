@@ -213,7 +213,14 @@ TEST(PropheseeEvt2Test, HandMadeStreamFollowsTheSpec) {
                                     {(int64_t{0x0FFFFFFF} << 6) + 2, 3, 4, false},
                                     {loop + 64, 9, 6, true}};
   EXPECT_EQ(ev, expected);
-  ASSERT_EQ(reader->warnings().size(), 2u);
+  // The hand-made TIME_HIGH jumps to the top of the counter, a gap no sensor has (after the
+  // decoder's own warnings).
+  ASSERT_EQ(reader->warnings().size(), 3u);
+  EXPECT_NE(reader->warnings()[2].find("hand.raw: 1 gap(s) of more than 10 minutes between "
+                                       "consecutive events (the first before event 3, from t = "
+                                       "6463 to 17179869122 us)"),
+            std::string::npos)
+      << reader->warnings()[2];
   EXPECT_NE(reader->warnings()[0].find("1 event(s) before the first TIME_HIGH"), std::string::npos)
       << reader->warnings()[0];
   const std::size_t cut_at = std::string("% evt 2.0\n% geometry 16x8\n% end\n").size() + 10 * 4;
@@ -485,7 +492,10 @@ TEST(PropheseeDatTest, HandMadeFiles) {
                                     {0xFFFFFFF0LL, 5, 6, true},
                                     {(int64_t{1} << 32) + 3, 7, 8, false}};
   EXPECT_EQ(ev, expected);
-  ASSERT_EQ(reader->warnings().size(), 1u);
+  ASSERT_EQ(reader->warnings().size(), 2u);
+  EXPECT_NE(reader->warnings()[1].find("good.dat: 1 gap(s) of more than 10 minutes"),
+            std::string::npos)
+      << reader->warnings()[1];
   EXPECT_NE(reader->warnings()[0].find("ends inside an event record at byte " +
                                        std::to_string(header.size() + 2 + 4 * 8)),
             std::string::npos)

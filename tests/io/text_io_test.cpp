@@ -144,6 +144,35 @@ TEST(TextIoTest, OffSensorEventIsAnError) {
   EXPECT_EQ(ReadAllEvents(path, wide).size(), 1u);
 }
 
+TEST(TextIoTest, TimeRunningBackwardsOrJumpingIsReportedAndPassedOn) {
+  const auto path = TempFile("order.txt",
+                             "0.1 1 1 1\n0.3 1 1 1\n0.2 1 1 1\n0.4 1 1 1\n0.25 1 1 1\n"
+                             "900.4 1 1 1\n2000 1 1 1\n");
+  auto reader = OpenEvents(path);
+  std::vector<Event> ev;
+  while (reader->Read(ev, 2) > 0) {
+  }
+  ASSERT_EQ(ev.size(), 7u);  // nothing is dropped or reordered
+  EXPECT_EQ(ev[2].t, 200000);
+  ASSERT_EQ(reader->warnings().size(), 2u);
+  EXPECT_NE(reader->warnings()[0].find(
+                "order.txt: 2 event(s) earlier than an event before them (the first, event 3, "
+                "at t = 200000 us after t = 300000 us): the stream is not in time order"),
+            std::string::npos)
+      << reader->warnings()[0];
+  EXPECT_NE(reader->warnings()[1].find(
+                "order.txt: 2 gap(s) of more than 10 minutes between consecutive events (the "
+                "first before event 6, from t = 400000 to 900400000 us)"),
+            std::string::npos)
+      << reader->warnings()[1];
+  // A stream in order, with gaps up to ten minutes, has no such warning.
+  const auto fine = TempFile("fine.txt", "0.1 1 1 1\n0.1 2 1 1\n600.1 1 1 1\n");
+  auto ok = OpenEvents(fine);
+  while (ok->Read(ev, 10) > 0) {
+  }
+  EXPECT_TRUE(ok->warnings().empty());
+}
+
 TEST(TextIoTest, MissingAndUnknownFiles) {
   EXPECT_THROW(OpenEvents("/nonexistent/file.txt"), FormatError);
   // A path that cannot be looked up says why, rather than "no such file" (here a file stands

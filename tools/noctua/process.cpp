@@ -86,6 +86,7 @@ void RunProcess(const ProcessOptions& opts) {
   std::unique_ptr<cv::VideoWriter> video;
   PanelRenderer frame(res, scale);
   const auto frame_us = static_cast<int64_t>(opts.frame_ms * 1000.0);
+  constexpr int64_t kMaxQuietFrames = 30;
   int64_t frame_begin = INT64_MIN;
   std::vector<Object> last_objects;
   std::vector<std::pair<int64_t, std::vector<Object>>> slice_objects;  // (t_end, objects)
@@ -182,6 +183,10 @@ void RunProcess(const ProcessOptions& opts) {
         }
         emit_frame(frame_begin);
         frame_begin = frame_end;
+        // A stretch without events longer than kMaxQuietFrames frames is cut to that many, so
+        // that a pause (or a damaged timestamp far ahead) does not become hours of empty video.
+        const int64_t quiet = (chunk[ri].t - frame_begin) / frame_us;
+        if (quiet > kMaxQuietFrames) frame_begin += (quiet - kMaxQuietFrames) * frame_us;
       }
     }
     slice_objects.erase(slice_objects.begin(),
@@ -306,6 +311,9 @@ void RunProcess(const ProcessOptions& opts) {
   WriteFileAtomic(staged.Path("summary.json"), summary.dump(2) + "\n");
   staged.Commit({"panels.mp4"}, "summary.json");
   if (!opts.quiet) std::cerr << std::string(60, ' ') << "\r";
+  for (const std::string& w : reader->warnings()) {
+    std::cerr << "noctua: note: " << w << "\n";
+  }
   std::printf(
       "%s: %llu events, %llu kept, %llu slices, %llu objects, %llu corners, %.2f M events/s -> "
       "%s\n",
