@@ -240,6 +240,25 @@ TEST(ProcessCliTest, VideoIsWritten) {
   mp4.read(head, 8);
   EXPECT_EQ(std::string(head + 4, 4), "ftyp");
   EXPECT_GT(fs::file_size(out / "panels.mp4"), 10000u);
+  // One frame per 10 ms of the recording's span, from its first event on.
+  const auto events = io::ReadAllEvents(input);
+  std::ifstream summary_file(out / "summary.json");
+  const auto summary = nlohmann::json::parse(summary_file);
+  EXPECT_EQ(summary["video_frames"], (events.back().t - events.front().t) / 10000 + 1);
+}
+
+TEST(ProcessCliTest, VideoCutsLongStretchesWithoutEvents) {
+  // Two events, a two-minute pause, two events: at 1 s per frame the pause would be 119 empty
+  // frames; it is cut to 30. Frames: [0, 1 s), then 30 empty ones before [120 s, 121 s).
+  const fs::path input = fs::path(::testing::TempDir()) / "pause.txt";
+  std::ofstream(input) << "0.0 10 10 1\n0.5 11 10 1\n120.0 12 10 0\n120.5 13 10 0\n";
+  const fs::path out = Out("process-video-pause");
+  const testing::CliRun run = Noctua("process " + input.string() +
+                                     " --quiet --video --frame-ms 1000 --out " + out.string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  std::ifstream summary_file(out / "summary.json");
+  const auto summary = nlohmann::json::parse(summary_file);
+  EXPECT_EQ(summary["video_frames"], 32);
 }
 
 }  // namespace

@@ -88,6 +88,7 @@ void RunProcess(const ProcessOptions& opts) {
   const auto frame_us = static_cast<int64_t>(opts.frame_ms * 1000.0);
   constexpr int64_t kMaxQuietFrames = 30;
   int64_t frame_begin = INT64_MIN;
+  uint64_t video_frames = 0;
   std::vector<Object> last_objects;
   std::vector<std::pair<int64_t, std::vector<Object>>> slice_objects;  // (t_end, objects)
   std::size_t next_slice_objects = 0;
@@ -104,6 +105,7 @@ void RunProcess(const ProcessOptions& opts) {
                                                     "without an FFmpeg backend?)");
     }
     video->write(img);
+    ++video_frames;
     frame.Clear();
   };
 
@@ -300,7 +302,10 @@ void RunProcess(const ProcessOptions& opts) {
       {"reader_warnings", warnings},
       {"outputs", {"summary.json", "detections.jsonl", "corners.txt", "panels.png"}},
   };
-  if (video) summary["outputs"].push_back("panels.mp4");
+  if (video) {
+    summary["outputs"].push_back("panels.mp4");
+    summary["video_frames"] = video_frames;
+  }
   summary.erase("time_span_us");
   // Every output is put in place only once all of them are complete.
   corner_writer->Close();
