@@ -112,8 +112,10 @@ class Aedat2Reader final : public EventReader {
     }
     std::string chip;
     bool have_chip = false;
+    bool end_marker = false;
+    uint64_t line_start = 0;
     while (src_.Peek() == '#') {
-      const uint64_t line_start = src_.Tell();
+      line_start = src_.Tell();
       if (!src_.ReadLine(line)) break;
       // A data word may begin with the byte '#': a line with binary bytes is data, not header.
       if (line.size() > kMaxHeaderLine || !IsTextLine(line)) {
@@ -127,7 +129,20 @@ class Aedat2Reader final : public EventReader {
         have_chip = true;
       }
       // jAER writes this as the last header line.
-      if (trimmed == "End of Preferences for this AEChip") break;
+      if (trimmed == "End of Preferences for this AEChip") {
+        end_marker = true;
+        break;
+      }
+    }
+    if (src_.AtEnd()) {
+      // Nothing after the header: a file cut short (a cut header line would otherwise be read as
+      // a wrong chip name), or one without events.
+      if (!end_marker && !src_.last_line_terminated()) {
+        throw FormatError(
+            path_.string() + ": the file ends inside its header, in the line at byte " +
+            std::to_string(line_start) + " ('" + detail::Printable(line) + "'): truncated?");
+      }
+      Warn(path_.string() + ": the file ends after its header: no event data (truncated?)");
     }
     buffer_offset_ = src_.Tell();
 

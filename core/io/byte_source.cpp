@@ -75,11 +75,13 @@ bool ByteSource::ReadLine(std::string& line) {
     if (nl != stop) {
       pos_ += static_cast<std::size_t>(nl - begin) + 1;
       if (!line.empty() && line.back() == '\r') line.pop_back();
+      last_line_terminated_ = true;
       return true;
     }
     pos_ = end_;
   }
   if (!line.empty() && line.back() == '\r') line.pop_back();
+  last_line_terminated_ = !any;
   return any;
 }
 

@@ -30,6 +30,8 @@ class ByteSource {
   bool ReadExact(std::span<std::byte> dst);
   /// Reads the next line (without the trailing "\n" or "\r\n"); false at end of file.
   bool ReadLine(std::string& line);
+  /// Whether the line ReadLine read last ended with "\n" (false: the file ended inside it).
+  [[nodiscard]] bool last_line_terminated() const { return last_line_terminated_; }
   /// Peeks at the next byte without consuming it; -1 at end of file.
   int Peek();
   void Skip(uint64_t bytes);
@@ -43,6 +45,7 @@ class ByteSource {
   bool Fill();
 
   std::filesystem::path path_;
+  bool last_line_terminated_ = true;
   std::FILE* file_ = nullptr;
   std::vector<std::byte> buffer_;
   std::size_t pos_ = 0;

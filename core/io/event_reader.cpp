@@ -43,7 +43,8 @@ bool LooksLikeTextEvent(std::string_view line) {
   double y = 0;
   double p = 0;
   std::string rest;
-  return static_cast<bool>(in >> t >> x >> y >> p) && !(in >> rest);
+  // Nothing may follow the polarity but a comment.
+  return static_cast<bool>(in >> t >> x >> y >> p) && (!(in >> rest) || rest.front() == '#');
 }
 
 }  // namespace
@@ -302,6 +303,26 @@ std::unique_ptr<EventWriter> CreateEventWriter(const std::filesystem::path& path
 }
 
 namespace detail {
+std::string Printable(std::string_view text, std::size_t max_chars) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (i == max_chars) {
+      out += "...";
+      break;
+    }
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7F) {
+      out += static_cast<char>(c);
+    } else {
+      static constexpr char kHex[] = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  return out;
+}
+
 void MoveIntoPlace(const std::filesystem::path& tmp, const std::filesystem::path& path) {
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);

@@ -3,6 +3,8 @@
 
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <string_view>
 
 #include "core/io/event_reader.hpp"
 
@@ -27,6 +29,10 @@ std::unique_ptr<EventWriter> CreateHdf5Writer(const std::filesystem::path& path,
                                               Resolution resolution);
 std::unique_ptr<EventWriter> CreateAedat4Writer(const std::filesystem::path& path,
                                                 Resolution resolution);
+
+/// Text from a file, fit for an error message: printable ASCII kept, every other byte written
+/// \xNN, and at most max_chars of it followed by "..." (a damaged line may be long binary junk).
+std::string Printable(std::string_view text, std::size_t max_chars = 60);
 
 /// The temporary sibling a writer fills before renaming it to path.
 std::filesystem::path TemporaryPathFor(const std::filesystem::path& path);

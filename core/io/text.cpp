@@ -62,7 +62,22 @@ class TextReader final : public EventReader {
       const char* p = SkipBlanks(line_.data(), line_.data() + line_.size());
       const char* end = line_.data() + line_.size();
       if (p == end || *p == '#') continue;
-      out.push_back(ParseLine(p, end));
+      Event e;
+      if (src_.last_line_terminated()) {
+        e = ParseLine(p, end);
+      } else {
+        // The file ends inside this line: a whole event is kept, a cut one is a partial read.
+        try {
+          e = ParseLine(p, end);
+        } catch (const FormatError&) {
+          Warn(path_.string() + ":" + std::to_string(line_number_) +
+               ": the file ends inside this line ('" + detail::Printable(line_) +
+               "'), which is skipped (truncated?)");
+          break;
+        }
+      }
+      CheckOnSensor(e, "line " + std::to_string(line_number_));
+      out.push_back(e);
       ++n;
     }
     return n;
@@ -77,27 +92,27 @@ class TextReader final : public EventReader {
   Event ParseLine(const char* p, const char* end) const {
     Event e;
     p = ParseSecondsToMicros(p, end, e.t);
-    if (p == nullptr) Fail("bad time '" + line_ + "'");
+    if (p == nullptr) Fail("bad time '" + detail::Printable(line_) + "'");
     unsigned x = 0;
     unsigned y = 0;
     p = SkipBlanks(p, end);
     auto r = std::from_chars(p, end, x);
-    if (r.ec != std::errc{} || x > 65535) Fail("bad x in '" + line_ + "'");
+    if (r.ec != std::errc{} || x > 65535) Fail("bad x in '" + detail::Printable(line_) + "'");
     p = SkipBlanks(r.ptr, end);
     r = std::from_chars(p, end, y);
-    if (r.ec != std::errc{} || y > 65535) Fail("bad y in '" + line_ + "'");
+    if (r.ec != std::errc{} || y > 65535) Fail("bad y in '" + detail::Printable(line_) + "'");
     p = SkipBlanks(r.ptr, end);
     int pol = 0;
     r = std::from_chars(p, end, pol);
     if (r.ec != std::errc{} || (pol != 0 && pol != 1 && pol != -1)) {
-      Fail("bad polarity in '" + line_ + "'");
+      Fail("bad polarity in '" + detail::Printable(line_) + "'");
     }
     p = SkipBlanks(r.ptr, end);
-    if (p != end) Fail("extra text after the polarity in '" + line_ + "'");
+    if (p != end && *p != '#')
+      Fail("extra text after the polarity in '" + detail::Printable(line_) + "'");
     e.x = static_cast<uint16_t>(x);
     e.y = static_cast<uint16_t>(y);
     e.on = pol == 1;
-    CheckOnSensor(e, "line " + std::to_string(line_number_));
     return e;
   }
 

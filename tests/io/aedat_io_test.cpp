@@ -266,6 +266,23 @@ TEST(Aedat2Test, HeaderLinesEndAtBinaryData) {
   EXPECT_EQ(ev[0], (Event{7, 234, 39, true}));
 }
 
+TEST(Aedat2Test, AFileCutInsideOrRightAfterItsHeader) {
+  // Cut inside the chip line: an error that says so, not a wrong chip name.
+  const std::string header = Aedat2Header("eu.seebetter.ini.chips.davis.DAVIS240C");
+  const std::size_t chip_line = header.find("# AEChip");
+  ASSERT_NE(chip_line, std::string::npos);
+  const auto cut = TempFile("cut.aedat", header.substr(0, chip_line + 20));
+  EXPECT_HAS(FormatErrorOf([&] { OpenEvents(cut); }),
+             "cut.aedat: the file ends inside its header, in the line at byte " +
+                 std::to_string(chip_line) + " ('# AEChip: eu.seebett'): truncated?");
+  // A whole header and nothing after it: no events, and a warning.
+  std::vector<std::string> warnings;
+  const auto ev = ReadAll(TempFile("bare.aedat", header), &warnings);
+  EXPECT_TRUE(ev.empty());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_HAS(warnings[0], "bare.aedat: the file ends after its header: no event data");
+}
+
 TEST(Aedat2Test, Dvs128SpecialEventsAreSkipped) {
   const std::string body = Word(0x8000u | 5u << 8 | 6u << 1, 1) + Word(5u << 8 | 6u << 1 | 1u, 2);
   std::vector<std::string> warnings;

@@ -144,6 +144,36 @@ TEST(TextIoTest, OffSensorEventIsAnError) {
   EXPECT_EQ(ReadAllEvents(path, wide).size(), 1u);
 }
 
+TEST(TextIoTest, CutLastLineTrailingCommentsAndDamagedBytes) {
+  // A last line the file ends inside is a partial read with a warning, a whole one is kept.
+  auto reader = OpenEvents(TempFile("cut.txt", "0.1 1 2 1 # a comment\n0.2 3 4 0#x\n0.3 5"));
+  std::vector<Event> ev;
+  while (reader->Read(ev, 10) > 0) {
+  }
+  EXPECT_EQ(ev, (std::vector<Event>{{100000, 1, 2, true}, {200000, 3, 4, false}}));
+  ASSERT_EQ(reader->warnings().size(), 1u);
+  EXPECT_NE(reader->warnings()[0].find(
+                "cut.txt:3: the file ends inside this line ('0.3 5'), which is skipped"),
+            std::string::npos)
+      << reader->warnings()[0];
+  EXPECT_EQ(ReadAllEvents(TempFile("whole.txt", "0.1 1 2 1\n0.3 5 6 0")).size(), 2u);
+  // A cut line off the sensor is still an error, and so is a bad line that is not the last.
+  EXPECT_THROW(ReadAllEvents(TempFile("off_end.txt", "0.1 1 2 1\n0.3 500 6 0")), FormatError);
+  EXPECT_THROW(ReadAllEvents(TempFile("bad_mid.txt", "0.1 1 2 1\n0.3 5\n0.4 1 1 1\n")),
+               FormatError);
+  // Damaged bytes are quoted printably and the quote is bounded.
+  try {
+    ReadAllEvents(
+        TempFile("junk.txt", "0.1 1 2 1\n0.2 \xff\xff 3 1" + std::string(200, 'z') + "\n"));
+    FAIL();
+  } catch (const FormatError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("junk.txt:2: bad x in '0.2 \\xFF\\xFF 3 1zzz"), std::string::npos) << what;
+    EXPECT_NE(what.find("...' (expected 't x y p'"), std::string::npos) << what;
+    EXPECT_LT(what.size(), 250u);
+  }
+}
+
 TEST(TextIoTest, TimeRunningBackwardsOrJumpingIsReportedAndPassedOn) {
   const auto path = TempFile("order.txt",
                              "0.1 1 1 1\n0.3 1 1 1\n0.2 1 1 1\n0.4 1 1 1\n0.25 1 1 1\n"
