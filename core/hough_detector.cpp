@@ -1144,6 +1144,28 @@ void HoughDetector::Merge(std::vector<Object>& out) {
   }
 }
 
+namespace {
+
+/// A key of a slice's content that does not change when every time is shifted by the same
+/// amount: its size and up to 16 evenly spaced events, their times taken from the first event's.
+/// The same events thus get the same random numbers whatever the recording's time origin (a
+/// file and its conversion to another format with another origin give the same objects).
+uint64_t SliceKey(EventSpan slice) {
+  uint64_t h = Mix64(slice.size());
+  if (slice.empty()) return h;
+  constexpr std::size_t kSampled = 16;
+  const std::size_t step = std::max<std::size_t>(1, slice.size() / kSampled);
+  const int64_t t0 = slice.front().t;
+  for (std::size_t i = 0; i < slice.size(); i += step) {
+    const Event& e = slice[i];
+    h = Mix64(h ^ static_cast<uint64_t>(e.t - t0));
+    h = Mix64(h ^ (uint64_t{e.x} | uint64_t{e.y} << 16 | uint64_t{e.on} << 32));
+  }
+  return h;
+}
+
+}  // namespace
+
 void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
   const auto start = SteadyClock::now();
   out.clear();
@@ -1151,7 +1173,7 @@ void HoughDetector::Detect(EventSpan slice, std::vector<Object>& out) {
   counters_.stage.events_in += slice.size();
   Prepare(slice);
   votes_.clear();
-  rng_ = SplitMix64(params_.seed ^ Mix64(static_cast<uint64_t>(t_ref_)), "hough/slice");
+  rng_ = SplitMix64(params_.seed ^ SliceKey(slice), "hough/slice");
   int rounds = 0;
   int dropped_in_a_row = 0;
   Plane plane;

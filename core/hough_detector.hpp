@@ -49,8 +49,9 @@
 /// errors 1.3 %, 13 % and > 100 %. A component of motion that moves less than a pixel during the
 /// slice is not observable from its events: the error tail comes from such objects.
 ///
-/// Deterministic: the random numbers are reseeded per slice from (seed, first event time), so the
-/// result does not depend on earlier slices. Buffers are reserved up front and reused.
+/// Deterministic: the random numbers are reseeded per slice from the seed and the slice's content
+/// (its size and sampled events, times relative to its first), so the result does not depend on
+/// earlier slices nor on the recording's time origin. Buffers are reserved up front and reused.
 
 #include <Eigen/Core>
 #include <algorithm>

@@ -297,6 +297,26 @@ TEST(HoughDetectorTest, ResultsDependOnTheSeedAndSliceOnlyNotOnHistory) {
   EXPECT_TRUE(votes_differ);
 }
 
+TEST(HoughDetectorTest, ResultsDoNotDependOnTheTimeOrigin) {
+  // The same events with every time shifted (a recording and its conversion to a format with
+  // another time origin) give the same objects, with their times shifted alike.
+  const auto slices = SyntheticSlices(5, 2000);
+  ASSERT_GE(slices.size(), 4u);
+  constexpr int64_t kShift = 4'000'000'017;  // about 67 minutes, and odd
+  HoughDetector detector;
+  for (std::size_t k = 0; k < 4; ++k) {
+    std::vector<Event> shifted = slices[k];
+    for (Event& e : shifted) e.t += kShift;
+    std::vector<Object> a;
+    std::vector<Object> b;
+    detector.Detect(slices[k], a);
+    detector.Detect(shifted, b);
+    ASSERT_FALSE(a.empty());
+    ExpectSame(a, b);
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(b[i].t_ref_us, a[i].t_ref_us + kShift);
+  }
+}
+
 TEST(HoughDetectorTest, DetectDoesNotAllocateAfterWarmUp) {
   const auto slices = SyntheticSlices(4, 2500);
   ASSERT_GE(slices.size(), 12u);
