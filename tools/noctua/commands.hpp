@@ -21,6 +21,16 @@ void AddRenderCommand(CLI::App& app);
 void SetExitCode(int code);
 int ExitCode();
 
+/// Thrown by ThrowIfInterrupted once SIGINT or SIGTERM has arrived: the command unwinds, its
+/// staged outputs are removed (nothing is half-written), and noctua exits with 128 + the signal.
+struct Interrupted {
+  int signal = 0;
+};
+/// Installs the SIGINT and SIGTERM handlers (which only note the signal).
+void CatchInterrupts();
+/// Throws Interrupted when a signal has arrived; the long loops call it once per chunk or step.
+void ThrowIfInterrupted();
+
 /// Writes text to path atomically: a temporary file beside it, then a rename.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view text);
 
@@ -35,7 +45,8 @@ class StagedOutputs {
  public:
   /// Creates out (if need be) and the staging folder inside it.
   explicit StagedOutputs(std::filesystem::path out);
-  /// Without Commit(): removes the staging folder and everything in it; out is untouched.
+  /// Without Commit(): removes the staging folder and everything in it; out is as it was (a folder
+  /// this run created is removed again).
   ~StagedOutputs();
   StagedOutputs(const StagedOutputs&) = delete;
   StagedOutputs& operator=(const StagedOutputs&) = delete;
@@ -50,6 +61,7 @@ class StagedOutputs {
  private:
   std::filesystem::path out_;
   std::filesystem::path dir_;
+  bool created_out_ = false;  ///< out did not exist before: a failed run removes it again
   bool committed_ = false;
 };
 

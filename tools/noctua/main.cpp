@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -54,6 +55,7 @@ void WriteFilesAtomic(const std::vector<std::pair<std::filesystem::path, std::st
 
 StagedOutputs::StagedOutputs(std::filesystem::path out) : out_(std::move(out)) {
   std::error_code ec;
+  created_out_ = !std::filesystem::exists(out_, ec);
   std::filesystem::create_directories(out_, ec);
   NOCTUA_THROW_UNLESS(!ec, out_.string() << ": cannot create the output folder: " << ec.message());
   dir_ = out_ / (".partial-" + std::to_string(::getpid()));
@@ -65,6 +67,8 @@ StagedOutputs::StagedOutputs(std::filesystem::path out) : out_(std::move(out)) {
 StagedOutputs::~StagedOutputs() {
   std::error_code ec;
   std::filesystem::remove_all(dir_, ec);
+  // remove() takes a folder only when it is empty: nothing else written there is lost.
+  if (!committed_ && created_out_) std::filesystem::remove(out_, ec);
 }
 
 void StagedOutputs::Commit(const std::vector<std::string>& optional, const std::string& last) {
@@ -93,10 +97,21 @@ void StagedOutputs::Commit(const std::vector<std::string>& optional, const std::
 
 namespace {
 int exit_code = 0;
+volatile std::sig_atomic_t interrupt_signal = 0;
+extern "C" void NoteInterrupt(int signal) { interrupt_signal = signal; }
 }  // namespace
 
 void SetExitCode(int code) { exit_code = code; }
 int ExitCode() { return exit_code; }
+
+void CatchInterrupts() {
+  std::signal(SIGINT, NoteInterrupt);
+  std::signal(SIGTERM, NoteInterrupt);
+}
+
+void ThrowIfInterrupted() {
+  if (interrupt_signal != 0) throw Interrupted{static_cast<int>(interrupt_signal)};
+}
 
 std::filesystem::path DefaultDataDir() {
   if (const char* env = std::getenv("NOCTUA_REAL_DATA_DIR")) return env;
@@ -114,8 +129,12 @@ int main(int argc, char** argv) {
   noctua::cli::AddEvalCommand(app);
   noctua::cli::AddRunCommands(app);
   noctua::cli::AddRenderCommand(app);
+  noctua::cli::CatchInterrupts();
   try {
     app.parse(argc, argv);
+  } catch (const noctua::cli::Interrupted& e) {
+    std::cerr << "noctua: interrupted (signal " << e.signal << "); no output was written\n";
+    return 128 + e.signal;
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;

@@ -155,6 +155,7 @@ void RunProcess(const ProcessOptions& opts) {
     if (opts.video) slice_objects.emplace_back(r.slice.t_end_us, r.objects);
   };
   while (true) {
+    ThrowIfInterrupted();
     chunk.clear();
     if (reader->Read(chunk, kChunk) == 0) break;
     events_in += chunk.size();
@@ -245,6 +246,7 @@ void RunProcess(const ProcessOptions& opts) {
       }
     };
     while (!shown || (!chunk.empty() && chunk.back().t <= best.t_last)) {
+      ThrowIfInterrupted();
       chunk.clear();
       if (again->Read(chunk, kChunk) == 0) break;
       if (!shown) {

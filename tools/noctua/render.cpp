@@ -263,6 +263,7 @@ void RunRender(const RenderOptions& o) {
   std::array<uint64_t, 2> on_off{};  // OFF, ON
 
   auto drain = [&](bool final) {
+    ThrowIfInterrupted();
     const auto start = SteadyClock::now();
     camera.TakeEvents(events, labels);
     if (!events.empty()) {
