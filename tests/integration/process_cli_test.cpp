@@ -205,6 +205,34 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
             std::string::npos)
       << run.output;
 
+  // A stage's own check, in the file's terms: the field's YAML path, line and column.
+  std::ofstream(yaml, std::ios::trunc)
+      << "slicer:\n  max_duration_us: 500\n  min_duration_us: 600\n";
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("params.yaml:2:20: slicer.max_duration_us = 500: expected > 0 and >= "
+                            "min_duration_us (600)"),
+            std::string::npos)
+      << run.output;
+
+  // A key given twice is an error, not a silent choice of one.
+  std::ofstream(yaml, std::ios::trunc) << "filter: {k: 4}\nfilter: {k: 2}\n";
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("params.yaml:2:1: filter: duplicate key (first given on line 1)"),
+            std::string::npos)
+      << run.output;
+
+  std::ofstream(yaml, std::ios::trunc) << "42\n";
+  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+               Out("process-params").string());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.output.find("params.yaml:1:1: expected a mapping of field names to values"),
+            std::string::npos)
+      << run.output;
+
   std::ofstream(yaml, std::ios::trunc) << "detector: {velocity: fast}\n";
   run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
                Out("process-params").string());

@@ -141,7 +141,7 @@ class YamlReader {
     try {
       Assign(value, field, name);
     } catch (const YAML::BadConversion&) {
-      Fail(value, std::string("expected ") + TypeName<T>() + ", got '" + Scalar(value) + "'", name);
+      Fail(value, "expected " + TypeName<T>() + ", got '" + Scalar(value) + "'", name);
     }
   }
 
@@ -156,8 +156,14 @@ class YamlReader {
   }
 
   void CheckUnknown() const {
+    std::map<std::string, int> lines;  // each key's first line
     for (const auto& kv : node_) {
       const std::string key = kv.first.as<std::string>();
+      const auto [first, fresh] = lines.emplace(key, kv.first.Mark().line + 1);
+      if (!fresh) {
+        Fail(kv.first, "duplicate key (first given on line " + std::to_string(first->second) + ")",
+             key);
+      }
       if (seen_.count(key) == 0) {
         std::string known;
         for (const auto& s : seen_) known += (known.empty() ? "" : ", ") + s;
@@ -168,11 +174,17 @@ class YamlReader {
 
  private:
   template <class T>
-  static const char* TypeName() {
-    if constexpr (std::is_same_v<T, bool>) return "true or false";
-    if constexpr (std::is_integral_v<T>) return "an integer";
-    if constexpr (std::is_floating_point_v<T>) return "a number";
-    return "a value";
+  static std::string TypeName() {
+    if constexpr (std::is_same_v<T, bool>) {
+      return "true or false";
+    } else if constexpr (std::is_integral_v<T>) {
+      return "an integer in " + std::to_string(std::numeric_limits<T>::min()) + ".." +
+             std::to_string(std::numeric_limits<T>::max());
+    } else if constexpr (std::is_floating_point_v<T>) {
+      return "a number";
+    } else {
+      return "a value";
+    }
   }
   static std::string Scalar(const YAML::Node& n) {
     return n.IsScalar() ? n.Scalar() : "<not a scalar>";
@@ -217,8 +229,9 @@ class YamlReader {
   [[noreturn]] void Fail(const YAML::Node& at, const std::string& what,
                          const std::string& field = "") const {
     const YAML::Mark m = at.Mark();
+    const std::string name = field.empty() ? path_ : Join(field);
     throw Error(file_ + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1) +
-                ": " + (field.empty() ? path_ : Join(field)) + ": " + what);
+                ": " + (name.empty() ? "" : name + ": ") + what);
   }
   [[nodiscard]] std::string Join(const std::string& name) const {
     return path_.empty() ? name : path_ + "." + name;
@@ -257,6 +270,33 @@ class JsonWriter {
   nlohmann::json& out_;
 };
 
+/// A stage's Validate() message ("Slicer::Params.max_duration_us = ...: expected ...") in the
+/// parameter file's terms: the field's YAML path, and its line and column where the file gives it.
+std::string ValidationMessage(const std::string& file, const YAML::Node& root,
+                              const std::string& what) {
+  static constexpr std::pair<std::string_view, std::string_view> kStages[] = {
+      {"Slicer::Params.", "slicer"},
+      {"HoughDetector::Params.", "detector"},
+      {"lc_harris.", "corners"},
+      {"filter.", "filter"}};
+  for (const auto& [prefix, section] : kStages) {
+    if (what.rfind(prefix, 0) != 0) continue;
+    const std::string rest = what.substr(prefix.size());
+    const std::string field = rest.substr(0, rest.find_first_of(" :="));
+    std::string where = file;
+    const YAML::Node stage = root.IsMap() ? root[std::string(section)] : YAML::Node();
+    if (stage && stage.IsMap()) {
+      const YAML::Node value = stage[field];
+      if (value) {
+        where += ":" + std::to_string(value.Mark().line + 1) + ":" +
+                 std::to_string(value.Mark().column + 1);
+      }
+    }
+    return where + ": " + std::string(section) + "." + rest;
+  }
+  return file + ": " + what;
+}
+
 }  // namespace
 
 void LoadPipelineParams(const std::filesystem::path& yaml, PipelineParams& params) {
@@ -276,7 +316,7 @@ void LoadPipelineParams(const std::filesystem::path& yaml, PipelineParams& param
   try {
     params.Validate();
   } catch (const Error& e) {
-    throw Error(yaml.string() + ": " + e.what());
+    throw Error(ValidationMessage(yaml.string(), root, e.what()));
   }
 }
 
