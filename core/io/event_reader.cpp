@@ -143,13 +143,15 @@ Format DetectFormat(const std::filesystem::path& path) {
   std::istringstream lines(text);
   std::string line;
   int checked = 0;
-  while (std::getline(lines, line) && checked < 3) {
+  bool sensor_comment = false;  // noctua's own text files start with "# sensor WxH"
+  for (int n = 0; std::getline(lines, line) && checked < 3; ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (n == 0 && detail::ParseTextSensorComment(line)) sensor_comment = true;
     if (line.empty() || line[0] == '#') continue;
     if (!LooksLikeTextEvent(line)) break;
     ++checked;
   }
-  if (checked > 0) return Format::kText;
+  if (checked > 0 || sensor_comment) return Format::kText;
   throw FormatError(path.string() +
                     ": unknown event-file format (expected text 't x y p', AEDAT 2.0/4.0, HDF5, "
                     "EVT 2.0/3.0 .raw, .dat or .npy)");

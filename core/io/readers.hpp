@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -29,6 +30,9 @@ std::unique_ptr<EventWriter> CreateHdf5Writer(const std::filesystem::path& path,
                                               Resolution resolution);
 std::unique_ptr<EventWriter> CreateAedat4Writer(const std::filesystem::path& path,
                                                 Resolution resolution);
+
+/// The sensor size in noctua's first text-file line "# sensor WxH", or nothing for another line.
+std::optional<Resolution> ParseTextSensorComment(std::string_view line);
 
 /// Text from a file, fit for an error message: printable ASCII kept, every other byte written
 /// \xNN, and at most max_chars of it followed by "..." (a damaged line may be long binary junk).

@@ -1,15 +1,44 @@
 // Text events, one "t x y p" line each (the Event Camera Dataset format): t in seconds with any
 // number of decimals, rounded exactly to the nearest microsecond; p 1 = ON, 0 or -1 = OFF.
+// noctua writes a first comment line "# sensor WxH", which its reader takes as the sensor size;
+// other tools see a comment.
 
 #include <charconv>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 
 #include "core/io/byte_source.hpp"
 #include "core/io/readers.hpp"
 
 namespace noctua::io::detail {
+
+std::optional<Resolution> ParseTextSensorComment(std::string_view line) {
+  constexpr std::string_view kPrefix = "# sensor ";
+  if (line.substr(0, kPrefix.size()) != kPrefix) return std::nullopt;
+  line.remove_prefix(kPrefix.size());
+  while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.remove_suffix(1);
+  Resolution r;
+  const auto w = std::from_chars(line.data(), line.data() + line.size(), r.width);
+  if (w.ec != std::errc{} || w.ptr == line.data() + line.size() || *w.ptr != 'x') {
+    return std::nullopt;
+  }
+  const auto h = std::from_chars(w.ptr + 1, line.data() + line.size(), r.height);
+  if (h.ec != std::errc{} || h.ptr != line.data() + line.size() || !r.valid()) {
+    return std::nullopt;
+  }
+  return r;
+}
+
 namespace {
+
+/// The sensor size of the file's first line when it is noctua's "# sensor WxH" comment.
+std::optional<Resolution> SensorCommentOf(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string first;
+  std::getline(in, first);
+  return ParseTextSensorComment(first);
+}
 
 /// Parses seconds given as decimal digits into microseconds, rounding half up on the exact
 /// decimal value (no floating point: "13.595874999000001" is 13595875 us).
@@ -52,7 +81,8 @@ const char* SkipBlanks(const char* p, const char* end) {
 class TextReader final : public EventReader {
  public:
   TextReader(const std::filesystem::path& path, const ReaderOptions& options)
-      : EventReader(path, Format::kText, ResolveResolution(path, std::nullopt, options, kDavis240)),
+      : EventReader(path, Format::kText,
+                    ResolveResolution(path, SensorCommentOf(path), options, kDavis240)),
         src_(path) {}
 
   std::size_t Read(std::vector<Event>& out, std::size_t max_events) override {
@@ -123,10 +153,14 @@ class TextReader final : public EventReader {
 
 class TextWriter final : public EventWriter {
  public:
-  explicit TextWriter(const std::filesystem::path& path)
+  TextWriter(const std::filesystem::path& path, Resolution resolution)
       : path_(path), tmp_(TemporaryPathFor(path)), file_(std::fopen(tmp_.c_str(), "wb")) {
     if (file_ == nullptr) {
       throw Error(path.string() + ": cannot create " + tmp_.string() + ": " + std::strerror(errno));
+    }
+    const std::string header = "# sensor " + resolution.ToString() + "\n";
+    if (std::fwrite(header.data(), 1, header.size(), file_) != header.size()) {
+      throw Error(path.string() + ": write failed: " + std::strerror(errno));
     }
   }
   ~TextWriter() override {
@@ -182,8 +216,8 @@ std::unique_ptr<EventReader> OpenText(const std::filesystem::path& path, const R
 }
 
 std::unique_ptr<EventWriter> CreateTextWriter(const std::filesystem::path& path,
-                                              Resolution /*resolution*/) {
-  return std::make_unique<TextWriter>(path);
+                                              Resolution resolution) {
+  return std::make_unique<TextWriter>(path, resolution);
 }
 
 }  // namespace noctua::io::detail

@@ -246,7 +246,7 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
                no_corners.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_TRUE(fs::exists(no_corners / "panels.png"));
-  EXPECT_EQ(fs::file_size(no_corners / "corners.txt"), 0u);
+  EXPECT_TRUE(io::ReadAllEvents(no_corners / "corners.txt").empty());
 
   // A valid file changes the effective parameters written to summary.json.
   std::ofstream(yaml, std::ios::trunc)

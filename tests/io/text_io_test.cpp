@@ -102,6 +102,32 @@ TEST(TextIoTest, WriteThenReadIsIdentical) {
   EXPECT_EQ(ReadAllEvents(out), all);
 }
 
+TEST(TextIoTest, WrittenFilesCarryTheirSensorSize) {
+  // A 640x480 file written by noctua reads back without --sensor, and even with no event.
+  const fs::path out = fs::path(::testing::TempDir()) / "vga.txt";
+  const Resolution vga{640, 480};
+  const std::vector<Event> events{{10, 639, 479, true}, {20, 0, 0, false}};
+  auto writer = CreateEventWriter(out, Format::kText, vga);
+  writer->Write(events);
+  writer->Close();
+  std::ifstream in(out);
+  std::string first;
+  std::getline(in, first);
+  EXPECT_EQ(first, "# sensor 640x480");
+  Resolution res;
+  EXPECT_EQ(ReadAllEvents(out, {}, &res), events);
+  EXPECT_EQ(res, vga);
+  // A different size asked for is the usual conflict error.
+  ReaderOptions other;
+  other.resolution = kDavis240;
+  EXPECT_THROW(OpenEvents(out, other), FormatError);
+  const fs::path none = fs::path(::testing::TempDir()) / "none.txt";
+  auto empty = CreateEventWriter(none, Format::kText, vga);
+  empty->Close();
+  EXPECT_TRUE(ReadAllEvents(none, {}, &res).empty());
+  EXPECT_EQ(res, vga);
+}
+
 TEST(TextIoTest, AbandonedWriterKeepsTheOldFile) {
   const auto out = TempFile("keep.txt", "1.000000 1 1 1\n");
   {
