@@ -71,7 +71,13 @@ class DictParser {
  private:
   [[noreturn]] void Fail(const std::string& what) const {
     throw FormatError(path_.string() + ": bad .npy header at character " + std::to_string(i_) +
-                      ": " + what + " (header: " + std::string(s_.substr(0, 200)) + ")");
+                      ": " + what + " (header: " + Printable(TrimmedHeader(), 200) + ")");
+  }
+  /// The header dictionary without the padding and newline that end it.
+  std::string_view TrimmedHeader() const {
+    std::string_view h = s_;
+    while (!h.empty() && std::isspace(static_cast<unsigned char>(h.back()))) h.remove_suffix(1);
+    return h;
   }
   char Peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
   void SkipSpace() {

@@ -136,8 +136,10 @@ int main(int argc, char** argv) {
     std::cerr << "noctua: interrupted (signal " << e.signal << "); no output was written\n";
     return 128 + e.signal;
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    // --help and --version print and exit 0; a bad flag or argument is one line, exit 2.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "noctua: error: " << e.what() << " (see --help)\n";
+    return 2;
   } catch (const noctua::Error& e) {
     std::cerr << "noctua: error: " << e.what() << "\n";
     return 2;
