@@ -1147,7 +1147,8 @@ void HoughDetector::Merge(std::vector<Object>& out) {
 namespace {
 
 /// A key of a slice's content that does not change when every time is shifted by the same
-/// amount: its size and up to 16 evenly spaced events, their times taken from the first event's.
+/// amount: its size and every (size / 16)-th event (16 to 31 of them; all of a smaller slice),
+/// their times taken from the first event's.
 /// The same events thus get the same random numbers whatever the recording's time origin (a
 /// file and its conversion to another format with another origin give the same objects).
 uint64_t SliceKey(EventSpan slice) {
@@ -1158,7 +1159,8 @@ uint64_t SliceKey(EventSpan slice) {
   const int64_t t0 = slice.front().t;
   for (std::size_t i = 0; i < slice.size(); i += step) {
     const Event& e = slice[i];
-    h = Mix64(h ^ static_cast<uint64_t>(e.t - t0));
+    // Unsigned: damaged times may span the whole int64 range.
+    h = Mix64(h ^ (static_cast<uint64_t>(e.t) - static_cast<uint64_t>(t0)));
     h = Mix64(h ^ (uint64_t{e.x} | uint64_t{e.y} << 16 | uint64_t{e.on} << 32));
   }
   return h;

@@ -6,7 +6,6 @@
 #include <charconv>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 
 #include "core/io/byte_source.hpp"
 #include "core/io/readers.hpp"
@@ -31,14 +30,6 @@ std::optional<Resolution> ParseTextSensorComment(std::string_view line) {
 }
 
 namespace {
-
-/// The sensor size of the file's first line when it is noctua's "# sensor WxH" comment.
-std::optional<Resolution> SensorCommentOf(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string first;
-  std::getline(in, first);
-  return ParseTextSensorComment(first);
-}
 
 /// Parses seconds given as decimal digits into microseconds, rounding half up on the exact
 /// decimal value (no floating point: "13.595874999000001" is 13595875 us).
@@ -81,9 +72,15 @@ const char* SkipBlanks(const char* p, const char* end) {
 class TextReader final : public EventReader {
  public:
   TextReader(const std::filesystem::path& path, const ReaderOptions& options)
-      : EventReader(path, Format::kText,
-                    ResolveResolution(path, SensorCommentOf(path), options, kDavis240)),
-        src_(path) {}
+      : EventReader(path, Format::kText, Resolution{}), src_(path) {
+    // A first comment line may be noctua's "# sensor WxH"; a comment is skipped either way.
+    std::optional<Resolution> from_file;
+    if (src_.Peek() == '#' && src_.ReadLine(line_)) {
+      ++line_number_;
+      from_file = ParseTextSensorComment(line_);
+    }
+    resolution_ = ResolveResolution(path, from_file, options, kDavis240);
+  }
 
   std::size_t Read(std::vector<Event>& out, std::size_t max_events) override {
     std::size_t n = 0;
@@ -160,7 +157,11 @@ class TextWriter final : public EventWriter {
     }
     const std::string header = "# sensor " + resolution.ToString() + "\n";
     if (std::fwrite(header.data(), 1, header.size(), file_) != header.size()) {
-      throw Error(path.string() + ": write failed: " + std::strerror(errno));
+      const int error = errno;
+      std::fclose(file_);
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+      throw Error(path.string() + ": write failed: " + std::strerror(error));
     }
   }
   ~TextWriter() override {

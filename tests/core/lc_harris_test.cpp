@@ -368,6 +368,9 @@ TEST(LcHarrisTest, KernelsAgreeWhenTheNewestPixelsAreOlderThanTheAgeRange) {
     events.push_back({t, static_cast<uint16_t>(rng.Below(240)),
                       static_cast<uint16_t>(rng.Below(180)), rng.Bernoulli(0.5)});
   }
+  if (LcHarris(kDavis240).kernel() == LcKernelIsa::kPortable) {
+    GTEST_SKIP() << "this CPU runs only the portable kernel: nothing to compare it with";
+  }
   std::vector<LcHarris> detectors;
   for (const LcScore score : {LcScore::kPaperLiteral, LcScore::kCorrected}) {
     for (const LcKernelIsa isa : {LcKernelIsa::kFastest, LcKernelIsa::kPortable}) {

@@ -142,16 +142,25 @@ TEST(ProcessCliTest, BadInputExitsWithTwoAndAClearMessage) {
   EXPECT_NE(missing.output.find("/nonexistent/recording.aedat: no such file"), std::string::npos)
       << missing.output;
 
-  // A file that fails part way leaves no trace: an output folder the run created is gone again.
+  // A file that fails part way leaves no trace: the folders the run created are gone again.
   const fs::path bad_line = fs::path(::testing::TempDir()) / "bad_line.txt";
   std::ofstream(bad_line) << "0.001 10 10 1\n0.002 x\n0.003 11 10 1\n";
-  const fs::path fresh = Out("process-bad-line") / "new-folder";
+  const fs::path top = Out("process-bad-line");
+  const fs::path fresh = top / "new" / "folder";
   const testing::CliRun failed =
       Noctua("process " + bad_line.string() + " --quiet --out " + fresh.string());
   EXPECT_EQ(failed.exit_code, 2);
   EXPECT_NE(failed.output.find("bad_line.txt:2: bad x in '0.002 x'"), std::string::npos)
       << failed.output;
-  EXPECT_FALSE(fs::exists(fresh));
+  EXPECT_FALSE(fs::exists(top));
+  // In a folder that exists, the run's own folder goes and the rest stays.
+  fs::create_directories(top / "kept");
+  std::ofstream(top / "kept" / "note.txt") << "earlier work\n";
+  EXPECT_EQ(
+      Noctua("process " + bad_line.string() + " --quiet --out " + (top / "run").string()).exit_code,
+      2);
+  EXPECT_FALSE(fs::exists(top / "run"));
+  EXPECT_TRUE(fs::exists(top / "kept" / "note.txt"));
 
   // Damaged timestamps are processed as they come, and said so on stderr.
   const fs::path backwards = fs::path(::testing::TempDir()) / "backwards.txt";

@@ -26,9 +26,27 @@ int ExitCode();
 struct Interrupted {
   int signal = 0;
 };
-/// Installs the SIGINT and SIGTERM handlers (which only note the signal).
-void CatchInterrupts();
-/// Throws Interrupted when a signal has arrived; the long loops call it once per chunk or step.
+
+/// For the life of a command that writes staged outputs and calls ThrowIfInterrupted in its long
+/// loops (construct it before the StagedOutputs): SIGINT and SIGTERM only note the signal, unless
+/// they were ignored when it began (nohup), which stays so. On destruction the previous handlers
+/// come back, and a signal noted after the last check, once the command has finished normally,
+/// is raised again, so that it still ends the process as it would have.
+class InterruptScope {
+ public:
+  InterruptScope();
+  ~InterruptScope();
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+
+ private:
+  using Handler = void (*)(int);
+  Handler previous_int_;
+  Handler previous_term_;
+};
+
+/// Throws Interrupted when a signal has arrived within an InterruptScope; the long loops call it
+/// once per chunk or step.
 void ThrowIfInterrupted();
 
 /// Writes text to path atomically: a temporary file beside it, then a rename.
@@ -45,8 +63,8 @@ class StagedOutputs {
  public:
   /// Creates out (if need be) and the staging folder inside it.
   explicit StagedOutputs(std::filesystem::path out);
-  /// Without Commit(): removes the staging folder and everything in it; out is as it was (a folder
-  /// this run created is removed again).
+  /// Without Commit(): removes the staging folder and everything in it; out is as it was (the
+  /// folders this run created, out and its missing parents, are removed again).
   ~StagedOutputs();
   StagedOutputs(const StagedOutputs&) = delete;
   StagedOutputs& operator=(const StagedOutputs&) = delete;
@@ -61,7 +79,8 @@ class StagedOutputs {
  private:
   std::filesystem::path out_;
   std::filesystem::path dir_;
-  bool created_out_ = false;  ///< out did not exist before: a failed run removes it again
+  /// The folders out needed that did not exist, deepest first: a failed run removes them again.
+  std::vector<std::filesystem::path> created_;
   bool committed_ = false;
 };
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <fstream>
 #include <iostream>
 
@@ -55,7 +56,12 @@ void WriteFilesAtomic(const std::vector<std::pair<std::filesystem::path, std::st
 
 StagedOutputs::StagedOutputs(std::filesystem::path out) : out_(std::move(out)) {
   std::error_code ec;
-  created_out_ = !std::filesystem::exists(out_, ec);
+  // The folders this run creates, out and any missing parents, deepest first.
+  for (std::filesystem::path p = out_; !p.empty() && !std::filesystem::exists(p, ec);
+       p = p.parent_path()) {
+    created_.push_back(p);
+    if (p == p.parent_path()) break;
+  }
   std::filesystem::create_directories(out_, ec);
   NOCTUA_THROW_UNLESS(!ec, out_.string() << ": cannot create the output folder: " << ec.message());
   dir_ = out_ / (".partial-" + std::to_string(::getpid()));
@@ -68,7 +74,11 @@ StagedOutputs::~StagedOutputs() {
   std::error_code ec;
   std::filesystem::remove_all(dir_, ec);
   // remove() takes a folder only when it is empty: nothing else written there is lost.
-  if (!committed_ && created_out_) std::filesystem::remove(out_, ec);
+  if (!committed_) {
+    for (const auto& folder : created_) {
+      if (!std::filesystem::remove(folder, ec)) break;
+    }
+  }
 }
 
 void StagedOutputs::Commit(const std::vector<std::string>& optional, const std::string& last) {
@@ -104,9 +114,25 @@ extern "C" void NoteInterrupt(int signal) { interrupt_signal = signal; }
 void SetExitCode(int code) { exit_code = code; }
 int ExitCode() { return exit_code; }
 
-void CatchInterrupts() {
-  std::signal(SIGINT, NoteInterrupt);
-  std::signal(SIGTERM, NoteInterrupt);
+namespace {
+/// Installs NoteInterrupt for sig unless sig was ignored; returns the previous handler.
+void (*Catch(int sig))(int) {
+  void (*previous)(int) = std::signal(sig, NoteInterrupt);
+  if (previous == SIG_IGN) std::signal(sig, SIG_IGN);
+  return previous;
+}
+}  // namespace
+
+InterruptScope::InterruptScope() : previous_int_(Catch(SIGINT)), previous_term_(Catch(SIGTERM)) {}
+
+InterruptScope::~InterruptScope() {
+  std::signal(SIGINT, previous_int_ == SIG_ERR ? SIG_DFL : previous_int_);
+  std::signal(SIGTERM, previous_term_ == SIG_ERR ? SIG_DFL : previous_term_);
+  const int pending = static_cast<int>(interrupt_signal);
+  if (pending != 0 && std::uncaught_exceptions() == 0) {
+    interrupt_signal = 0;
+    std::raise(pending);
+  }
 }
 
 void ThrowIfInterrupted() {
@@ -129,7 +155,6 @@ int main(int argc, char** argv) {
   noctua::cli::AddEvalCommand(app);
   noctua::cli::AddRunCommands(app);
   noctua::cli::AddRenderCommand(app);
-  noctua::cli::CatchInterrupts();
   try {
     app.parse(argc, argv);
   } catch (const noctua::cli::Interrupted& e) {

@@ -1,6 +1,7 @@
 // `noctua process FILE`: the paper's perception pipeline on a recording. Writes summary.json,
 // detections.jsonl, the corner events, panels.png and, with --video, an MP4 of the panels.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -73,7 +74,9 @@ void RunProcess(const ProcessOptions& opts) {
   const Resolution res = reader->resolution();
   const std::filesystem::path out =
       opts.out.empty() ? std::filesystem::path("out") / opts.input.stem() : opts.out;
-  // Every output is written into a staging folder and moved into place once all are complete.
+  // Every output is written into a staging folder and moved into place once all are complete;
+  // an interruption unwinds through it (the scope outlives the staging folder).
+  const InterruptScope interrupts;
   StagedOutputs staged(out);
 
   // Pass 1: the whole stream through the pipeline, streaming every output.
@@ -116,7 +119,7 @@ void RunProcess(const ProcessOptions& opts) {
     std::optional<uint64_t> slice;
     int64_t t_begin = 0;
     int64_t t_end = -1;
-    int64_t t_first = 0;  ///< Times of the slice's first and last events.
+    int64_t t_first = 0;  ///< Times of the slice's earliest and latest events.
     int64_t t_last = -1;
     std::vector<Object> objects;
   } best;
@@ -149,8 +152,12 @@ void RunProcess(const ProcessOptions& opts) {
     // The panel window: the slice with the most object events, else the largest slice.
     if (object_events > best.object_events ||
         (best.object_events == 0 && events.size() > best.events)) {
-      best = {object_events,    events.size(),    r.slice.index,   r.slice.t_begin_us,
-              r.slice.t_end_us, events.front().t, events.back().t, r.objects};
+      // The raw panel spans the slice's earliest to latest event (its first and last, for a
+      // stream in time order).
+      const auto [earliest, latest] = std::minmax_element(
+          events.begin(), events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+      best = {object_events,    events.size(), r.slice.index, r.slice.t_begin_us,
+              r.slice.t_end_us, earliest->t,   latest->t,     r.objects};
     }
     if (opts.video) slice_objects.emplace_back(r.slice.t_end_us, r.objects);
   };
@@ -169,7 +176,8 @@ void RunProcess(const ProcessOptions& opts) {
       std::size_t ri = 0, fi = 0, ci = 0;
       if (frame_begin == INT64_MIN) frame_begin = chunk.front().t;
       while (true) {
-        const int64_t frame_end = frame_begin + frame_us;
+        int64_t frame_end = 0;
+        if (__builtin_add_overflow(frame_begin, frame_us, &frame_end)) break;  // t near INT64_MAX
         auto take = [frame_end](const std::vector<Event>& v, std::size_t& i) {
           const std::size_t b = i;
           while (i < v.size() && v[i].t < frame_end) ++i;
@@ -188,7 +196,9 @@ void RunProcess(const ProcessOptions& opts) {
         frame_begin = frame_end;
         // A stretch without events longer than kMaxQuietFrames frames is cut to that many, so
         // that a pause (or a damaged timestamp far ahead) does not become hours of empty video.
-        const int64_t quiet = (chunk[ri].t - frame_begin) / frame_us;
+        int64_t ahead = 0;
+        if (__builtin_sub_overflow(chunk[ri].t, frame_begin, &ahead)) ahead = 0;
+        const int64_t quiet = ahead / frame_us;
         if (quiet > kMaxQuietFrames) frame_begin += (quiet - kMaxQuietFrames) * frame_us;
       }
     }
@@ -225,6 +235,7 @@ void RunProcess(const ProcessOptions& opts) {
     std::vector<Event> pending_corners;  // corners of the replay not yet matched to a slice
     std::size_t matched = 0;
     std::vector<Event> slice_corners;
+    std::vector<Event> raw_window;
     bool shown = false;
     const auto on_replay_slice = [&](const SliceReport& r, EventSpan events) {
       // The corners are a subsequence of the filtered stream, which the slices partition in
@@ -255,14 +266,14 @@ void RunProcess(const ProcessOptions& opts) {
                               pending_corners.begin() + static_cast<long>(matched));
         matched = 0;
       }
-      const auto b = std::lower_bound(chunk.begin(), chunk.end(), best.t_first,
-                                      [](const Event& e, int64_t t) { return e.t < t; });
-      const auto e = std::upper_bound(b, chunk.end(), best.t_last,
-                                      [](int64_t t, const Event& ev) { return t < ev.t; });
-      panels.AddRaw(EventSpan(chunk).subspan(static_cast<std::size_t>(b - chunk.begin()),
-                                             static_cast<std::size_t>(e - b)));
-      panel_counts["raw_events"] =
-          panel_counts["raw_events"].get<uint64_t>() + static_cast<uint64_t>(e - b);
+      // The raw events over the panel slice's time, kept one by one: a damaged stream's chunk
+      // need not be in time order.
+      raw_window.clear();
+      for (const Event& ev : chunk) {
+        if (ev.t >= best.t_first && ev.t <= best.t_last) raw_window.push_back(ev);
+      }
+      panels.AddRaw(raw_window);
+      panel_counts["raw_events"] = panel_counts["raw_events"].get<uint64_t>() + raw_window.size();
     }
     if (!shown) replay.Finish(on_replay_slice);  // the window is the last, flushed slice
   }
@@ -316,6 +327,7 @@ void RunProcess(const ProcessOptions& opts) {
                                               << ": write failed");
   if (video) video->release();
   WriteFileAtomic(staged.Path("summary.json"), summary.dump(2) + "\n");
+  ThrowIfInterrupted();
   staged.Commit({"panels.mp4"}, "summary.json");
   if (!opts.quiet) std::cerr << std::string(60, ' ') << "\r";
   for (const std::string& w : reader->warnings()) {

@@ -201,6 +201,7 @@ void RunRender(const RenderOptions& o) {
 
   const std::filesystem::path out =
       o.out.empty() ? std::filesystem::path("out/render") / scenario.id : o.out;
+  const InterruptScope interrupts;  // outlives the staging folder: an interruption removes it
   StagedOutputs staged(out);
   const sim::CameraMount& mount = scenario.ego.camera;
   const Resolution res{mount.width_px, mount.height_px};
@@ -405,6 +406,7 @@ void RunRender(const RenderOptions& o) {
                     {staged.Path("run.json"), sim::RunJson(scenario, result)},
                     {staged.Path("trajectory.csv"), sim::TrajectoryCsv(scenario, result)},
                     {staged.Path("summary.json"), summary.dump(2) + "\n"}});
+  ThrowIfInterrupted();
   staged.Commit(
       {"events.h5", "events.txt", "events.aedat4", "labels.csv", "frames.h5", "video.mp4"},
       "summary.json");
