@@ -62,16 +62,6 @@ bool IsTextLine(const std::string& line) {
   });
 }
 
-std::string WithThousands(uint64_t v) {
-  const std::string digits = std::to_string(v);
-  std::string out;
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
-}
-
 class Aedat2Reader final : public EventReader {
  public:
   Aedat2Reader(const std::filesystem::path& path, const ReaderOptions& options)
@@ -205,8 +195,8 @@ class Aedat2Reader final : public EventReader {
                      : std::string()));
     }
     if (imu_words_ + aps_words_ + special_words_ > 0) {
-      Warn(path_.string() + ": skipped " + WithThousands(imu_words_) + " IMU words, " +
-           WithThousands(aps_words_) + " APS words and " + WithThousands(special_words_) +
+      Warn(path_.string() + ": skipped " + Thousands(imu_words_) + " IMU words, " +
+           Thousands(aps_words_) + " APS words and " + Thousands(special_words_) +
            " special/external events (chip " + chip_ + ")");
     }
   }

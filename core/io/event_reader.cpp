@@ -183,17 +183,6 @@ std::unique_ptr<EventReader> OpenFormat(const std::filesystem::path& path,
   throw FormatError(path.string() + ": unknown format");
 }
 
-/// n with a comma between each group of three digits.
-std::string Thousands(uint64_t n) {
-  const std::string digits = std::to_string(n);
-  std::string s;
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) s += ',';
-    s += digits[i];
-  }
-  return s;
-}
-
 /// Passes a reader's events through unchanged and, at the end of the stream, adds to its
 /// warnings where time ran backwards or jumped implausibly far: damaged timestamps, which every
 /// decoder otherwise takes as they come (the stages assume events in time order).
@@ -230,6 +219,7 @@ class TimeCheckedReader final : public EventReader {
   void Report() {
     reported_ = true;
     if (backward_ > 0) {
+      using detail::Thousands;
       Warn(path_.string() + ": " + Thousands(backward_) +
            " event(s) earlier than an event before them (the first, event " +
            Thousands(first_backward_.index) + ", at t = " + std::to_string(first_backward_.t) +
@@ -238,6 +228,7 @@ class TimeCheckedReader final : public EventReader {
            "timestamps?)");
     }
     if (gaps_ > 0) {
+      using detail::Thousands;
       Warn(path_.string() + ": " + Thousands(gaps_) + " gap(s) of more than " +
            std::to_string(kImplausibleGapUs / 60'000'000) +
            " minutes between consecutive events (the first before event " +
@@ -305,6 +296,16 @@ std::unique_ptr<EventWriter> CreateEventWriter(const std::filesystem::path& path
 }
 
 namespace detail {
+std::string Thousands(uint64_t n) {
+  const std::string digits = std::to_string(n);
+  std::string s;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) s += ',';
+    s += digits[i];
+  }
+  return s;
+}
+
 std::string Printable(std::string_view text, std::size_t max_chars) {
   std::string out;
   for (std::size_t i = 0; i < text.size(); ++i) {

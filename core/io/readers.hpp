@@ -1,6 +1,7 @@
 #pragma once
 /// Per-format factories behind OpenEvents and CreateEventWriter (internal to noctua_io).
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -33,6 +34,9 @@ std::unique_ptr<EventWriter> CreateAedat4Writer(const std::filesystem::path& pat
 
 /// The sensor size in noctua's first text-file line "# sensor WxH", or nothing for another line.
 std::optional<Resolution> ParseTextSensorComment(std::string_view line);
+
+/// n with a comma between each group of three digits ("51,688"), for counts in messages.
+std::string Thousands(uint64_t n);
 
 /// Text from a file, fit for an error message: printable ASCII kept, every other byte written
 /// \xNN, and at most max_chars of it followed by "..." (a damaged line may be long binary junk).

@@ -185,68 +185,33 @@ TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
   const fs::path input =
       testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");
   const fs::path yaml = fs::path(::testing::TempDir()) / "params.yaml";
-  std::ofstream(yaml) << "filter:\n  window: 9\n  dt_usec: 5000\n";
-  testing::CliRun run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() +
-                               " --out " + Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("params.yaml:3:3: filter.dt_usec: unknown field"), std::string::npos)
-      << run.output;
-
-  std::ofstream(yaml, std::ios::trunc) << "filter:\n  k: many\n";
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-               Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("params.yaml:2:6: filter.k: expected an integer"), std::string::npos)
-      << run.output;
-
-  std::ofstream(yaml, std::ios::trunc) << "filter:\n  window: 8\n";
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-               Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("filter.window"), std::string::npos) << run.output;
-
-  std::ofstream(yaml, std::ios::trunc) << "slicer:\n  events_per_slice: 4294968296\n";
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-               Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("params.yaml:2:21: slicer.events_per_slice: expected an integer in "
-                            "0..4294967295"),
-            std::string::npos)
-      << run.output;
-
-  // A stage's own check, in the file's terms: the field's YAML path, line and column.
-  std::ofstream(yaml, std::ios::trunc)
-      << "slicer:\n  max_duration_us: 500\n  min_duration_us: 600\n";
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-               Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("params.yaml:2:20: slicer.max_duration_us = 500: expected > 0 and >= "
-                            "min_duration_us (600)"),
-            std::string::npos)
-      << run.output;
-
-  // A key given twice is an error, not a silent choice of one.
-  std::ofstream(yaml, std::ios::trunc) << "filter: {k: 4}\nfilter: {k: 2}\n";
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-               Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("params.yaml:2:1: filter: duplicate key (first given on line 1)"),
-            std::string::npos)
-      << run.output;
-
-  std::ofstream(yaml, std::ios::trunc) << "42\n";
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-               Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("params.yaml:1:1: expected a mapping of field names to values"),
-            std::string::npos)
-      << run.output;
-
-  std::ofstream(yaml, std::ios::trunc) << "detector: {velocity: fast}\n";
-  run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
-               Out("process-params").string());
-  EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find("detector.velocity: expected one of"), std::string::npos) << run.output;
+  struct Case {
+    const char* yaml;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"filter:\n  window: 9\n  dt_usec: 5000\n", "params.yaml:3:3: filter.dt_usec: unknown field"},
+      {"filter:\n  k: many\n", "params.yaml:2:6: filter.k: expected an integer"},
+      {"filter:\n  window: 8\n", "filter.window"},
+      {"slicer:\n  events_per_slice: 4294968296\n",
+       "params.yaml:2:21: slicer.events_per_slice: expected an integer in 0..4294967295"},
+      // A stage's own check, in the file's terms: the field's YAML path, line and column.
+      {"slicer:\n  max_duration_us: 500\n  min_duration_us: 600\n",
+       "params.yaml:2:20: slicer.max_duration_us = 500: expected > 0 and >= min_duration_us (600)"},
+      // A key given twice is an error, not a silent choice of one.
+      {"filter: {k: 4}\nfilter: {k: 2}\n",
+       "params.yaml:2:1: filter: duplicate key (first given on line 1)"},
+      {"42\n", "params.yaml:1:1: expected a mapping of field names to values"},
+      {"detector: {velocity: fast}\n", "detector.velocity: expected one of"},
+  };
+  testing::CliRun run;
+  for (const Case& c : cases) {
+    std::ofstream(yaml, std::ios::trunc) << c.yaml;
+    run = Noctua("process " + input.string() + " --quiet --params " + yaml.string() + " --out " +
+                 Out("process-params").string());
+    EXPECT_EQ(run.exit_code, 2) << c.yaml;
+    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.yaml << run.output;
+  }
 
   // Without corners the panels still come out (the corner panel is empty).
   std::ofstream(yaml, std::ios::trunc) << "detect_corners: false\n";
