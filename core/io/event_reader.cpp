@@ -217,9 +217,9 @@ class TimeCheckedReader final : public EventReader {
   }
 
   void Report() {
+    using detail::Thousands;
     reported_ = true;
     if (backward_ > 0) {
-      using detail::Thousands;
       Warn(path_.string() + ": " + Thousands(backward_) +
            " event(s) earlier than an event before them (the first, event " +
            Thousands(first_backward_.index) + ", at t = " + std::to_string(first_backward_.t) +
@@ -228,7 +228,6 @@ class TimeCheckedReader final : public EventReader {
            "timestamps?)");
     }
     if (gaps_ > 0) {
-      using detail::Thousands;
       Warn(path_.string() + ": " + Thousands(gaps_) + " gap(s) of more than " +
            std::to_string(kImplausibleGapUs / 60'000'000) +
            " minutes between consecutive events (the first before event " +

@@ -115,9 +115,10 @@ void SetExitCode(int code) { exit_code = code; }
 int ExitCode() { return exit_code; }
 
 namespace {
+using SignalHandler = void (*)(int);
 /// Installs NoteInterrupt for sig unless sig was ignored; returns the previous handler.
-void (*Catch(int sig))(int) {
-  void (*previous)(int) = std::signal(sig, NoteInterrupt);
+SignalHandler Catch(int sig) {
+  const SignalHandler previous = std::signal(sig, NoteInterrupt);
   if (previous == SIG_IGN) std::signal(sig, SIG_IGN);
   return previous;
 }

@@ -222,7 +222,7 @@ void RunProcess(const ProcessOptions& opts) {
 
   // Pass 2: the same deterministic run again, keeping the panel window's slice: its filtered
   // events and its corners exactly as detections.jsonl counts them, and the raw events over the
-  // time from its first event to its last.
+  // time from its earliest event to its latest.
   PanelRenderer panels(res, scale);
   nlohmann::json panel_counts = {{"slice", nullptr},
                                  {"raw_events", 0},
