@@ -181,6 +181,21 @@ TEST(ProcessCliTest, BadInputExitsWithTwoAndAClearMessage) {
   EXPECT_NE(unknown.output.find("unknown event-file format"), std::string::npos) << unknown.output;
 }
 
+TEST(ProcessCliTest, AMistypedFlagIsNamedEvenWhenTheFileIsMissing) {
+  // With and without the required file, the message names the flag it did not expect.
+  for (const std::string args : {"process --bogus", "process --quiet --bogus 3", "--bogus"}) {
+    const testing::CliRun run = Noctua(args);
+    EXPECT_EQ(run.exit_code, 2) << args;
+    EXPECT_NE(run.output.find("noctua: error: The following argument was not expected: --bogus"),
+              std::string::npos)
+        << args << ": " << run.output;
+  }
+  const testing::CliRun plain = Noctua("process --quiet");
+  EXPECT_EQ(plain.exit_code, 2);
+  EXPECT_NE(plain.output.find("noctua: error: file is required"), std::string::npos)
+      << plain.output;
+}
+
 TEST(ProcessCliTest, ParamsFileErrorsNameFileLineAndField) {
   const fs::path input =
       testing::RealData("davis240c_ecd_rotation_chunks/shapes_rotation/events.txt");

@@ -164,6 +164,14 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help and --version print and exit 0; a bad flag or argument is one line, exit 2.
     if (e.get_exit_code() == 0) return app.exit(e);
+    // CLI11 checks required arguments before unknown ones, so a mistyped flag in place of a
+    // required argument (`noctua process --bogus`) would be reported as the missing argument;
+    // the unknown argument is named instead, as it is when nothing is missing.
+    const std::vector<std::string> unknown = app.remaining(true);
+    if (dynamic_cast<const CLI::RequiredError*>(&e) != nullptr && !unknown.empty()) {
+      std::cerr << "noctua: error: " << CLI::ExtrasError(unknown).what() << " (see --help)\n";
+      return 2;
+    }
     std::cerr << "noctua: error: " << e.what() << " (see --help)\n";
     return 2;
   } catch (const noctua::Error& e) {
