@@ -229,6 +229,7 @@ void RunProcess(const ProcessOptions& opts) {
                                  {"filtered_events", 0},
                                  {"corner_events", 0},
                                  {"objects", best.objects.size()}};
+  uint64_t raw_events = 0;  // raw events shown, counted over the chunks of pass 2
   if (best.slice) {
     auto again = io::OpenEvents(opts.input, reader_options);
     Pipeline replay(res, params);
@@ -273,10 +274,11 @@ void RunProcess(const ProcessOptions& opts) {
         if (ev.t >= best.t_first && ev.t <= best.t_last) raw_window.push_back(ev);
       }
       panels.AddRaw(raw_window);
-      panel_counts["raw_events"] = panel_counts["raw_events"].get<uint64_t>() + raw_window.size();
+      raw_events += raw_window.size();
     }
     if (!shown) replay.Finish(on_replay_slice);  // the window is the last, flushed slice
   }
+  panel_counts["raw_events"] = raw_events;
   panels.SetObjects(best.objects);
   char caption[160];
   std::snprintf(caption, sizeof caption, "%s  window %.3f .. %.3f ms",
