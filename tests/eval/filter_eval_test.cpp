@@ -73,6 +73,7 @@ FilterRocOptions Options(const std::filesystem::path& path) {
   o.rates_hz = {50.0};
   o.dts_us = {200, 2'000, 20'000};
   o.filters = {CorrelationFilter::BafParams(0)};
+  o.support_oracle = false;
   return o;
 }
 
@@ -149,6 +150,99 @@ TEST(FilterRocTest, AnUnlabelledRecordingCountsEveryEventAsSignal) {
 TEST(FilterRocTest, ATextRecordingHasNoLabels) {
   const std::filesystem::path path = noctua::testing::TempFile("events.txt", "0.000001 1 2 1\n");
   EXPECT_FALSE(io::HasEventLabels(path));
+}
+
+/// A mix of labelled events, sorted by time.
+synth::LabeledEvents Mix(std::vector<std::pair<Event, uint8_t>> labelled) {
+  std::stable_sort(labelled.begin(), labelled.end(),
+                   [](const auto& a, const auto& b) { return a.first.t < b.first.t; });
+  synth::LabeledEvents m;
+  for (const auto& [e, s] : labelled) {
+    m.events.push_back(e);
+    m.is_signal.push_back(s);
+  }
+  return m;
+}
+
+// Signal in pairs of neighbouring pixels 10 us apart, and as many lone signal events; noise far
+// from both. The oracle keeps every paired event and no noise at support >= 1, and cannot tell a
+// lone signal event from noise: its AUC is 1 - (lone share) / 2 = 0.75. A lone event that
+// counted itself as support would raise it to 1.
+TEST(SupportOracleTest, LoneSignalEventsCapTheBoundAtOneMinusHalfTheirShare) {
+  std::vector<std::pair<Event, uint8_t>> events;
+  for (int i = 0; i < 40; ++i) {
+    const int64_t t = 100'000 * i;
+    events.push_back({{t, 10, 10, true}, 1});
+    events.push_back({{t + 10, 11, 10, true}, 1});
+    events.push_back({{t + 50'000, 30, 30, true}, 1});  // lone signal
+    events.push_back({{t + 50'000, 50, 40, true}, 1});  // lone signal
+    events.push_back({{t + 20'000, 55, 5, false}, 0});  // noise
+  }
+  const std::vector<int64_t> dts = {100, 1'000};
+  const FilterCurve c = SupportOracle(Mix(events), kRes, dts);
+  EXPECT_TRUE(c.oracle);
+  EXPECT_EQ(c.filter_name, kSupportOracleName);
+  EXPECT_EQ(c.signal_events, 160u);
+  EXPECT_EQ(c.noise_events, 40u);
+  EXPECT_NEAR(c.auc, 0.75, 1e-12);
+  EXPECT_NEAR(c.tpr_at_5pct_fpr, 0.5 + 0.05 * 0.5, 1e-12);
+  EXPECT_EQ(c.oracle_dt_us, 100);  // the first dt of the best AUC
+}
+
+// The oracle counts only signal as support and looks both ways in time: a noise event next to a
+// noise burst gets no support, and the first event of a signal pair is supported by the second.
+TEST(SupportOracleTest, CountsOnlySignalAndLooksAhead) {
+  std::vector<std::pair<Event, uint8_t>> events;
+  for (int i = 0; i < 20; ++i) {
+    const int64_t t = 100'000 * i;
+    events.push_back({{t, 10, 10, true}, 1});
+    events.push_back({{t + 300, 12, 12, false}, 1});  // opposite polarity, 2 px away
+    for (int j = 0; j < 5; ++j) {  // a noise burst: each supports the others, were they signal
+      events.push_back({{t + 50'000 + j, static_cast<uint16_t>(40 + j), 30, true}, 0});
+    }
+  }
+  const std::vector<int64_t> dts = {100, 500};
+  const FilterCurve c = SupportOracle(Mix(events), kRes, dts);
+  EXPECT_DOUBLE_EQ(c.auc, 1.0);
+  EXPECT_EQ(c.oracle_dt_us, 500);         // at 100 us the pair is too far apart
+  EXPECT_FALSE(c.filter.polarity_aware);  // the pair has both polarities
+}
+
+TEST(SupportOracleTest, BoundsTheFiltersOnInjectedNoise) {
+  const Recording r = SweepWithIsolatedNoise(24);
+  const std::filesystem::path path = WriteH5("oracle.h5", r, true);
+  FilterRocOptions o = Options(path);
+  o.support_oracle = true;
+  o.filters = {CorrelationFilter::BafParams(0),
+               CorrelationFilter::StcfParams(2, 0),
+               {9, 2, 0, false, false}};
+  const std::vector<FilterCurve> curves = RunFilterRoc(o);
+  ASSERT_EQ(curves.size(), 8u);  // (as recorded, 50 Hz) x (three filters, the oracle)
+  for (double rate : {0.0, 50.0}) {
+    const FilterCurve* bound = nullptr;
+    for (const FilterCurve& c : curves) {
+      if (c.rate_hz == rate && c.oracle) bound = &c;
+    }
+    ASSERT_NE(bound, nullptr);
+    for (const FilterCurve& c : curves) {
+      if (c.rate_hz != rate || c.oracle) continue;
+      EXPECT_GE(bound->auc, c.auc) << c.filter_name << " at " << rate << " Hz";
+      EXPECT_EQ(bound->signal_events, c.signal_events);
+      EXPECT_EQ(bound->noise_events, c.noise_events);
+    }
+  }
+  const std::string md = FilterRocMarkdown(curves);
+  EXPECT_NE(md.find(kSupportOracleName), std::string::npos);
+}
+
+TEST(SupportOracleTest, RejectsBadArguments) {
+  const synth::LabeledEvents m = Mix({{{0, 1, 1, true}, 1}});
+  const std::vector<int64_t> unsorted = {1'000, 100};
+  EXPECT_THROW(SupportOracle(m, kRes, unsorted), Error);
+  EXPECT_THROW(SupportOracle(m, kRes, std::vector<int64_t>{}), Error);
+  synth::LabeledEvents bad = m;
+  bad.is_signal.clear();
+  EXPECT_THROW(SupportOracle(bad, kRes, std::vector<int64_t>{100}), Error);
 }
 
 }  // namespace

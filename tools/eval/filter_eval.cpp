@@ -1,7 +1,9 @@
 #include "tools/eval/filter_eval.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -41,6 +43,131 @@ synth::LabeledEvents InjectIntoLabelled(std::span<const Event> recorded,
     if (is_signal != 0) is_signal = recorded_signal[k++];
   }
   return mixed;
+}
+
+FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resolution,
+                          std::span<const int64_t> dts_us, int window) {
+  NOCTUA_THROW_UNLESS(
+      !dts_us.empty() && std::is_sorted(dts_us.begin(), dts_us.end()) && dts_us.front() >= 0,
+      "SupportOracle: expected increasing dt values >= 0, got " << dts_us.size());
+  NOCTUA_THROW_UNLESS(mixed.is_signal.size() == mixed.events.size(),
+                      "SupportOracle: " << mixed.is_signal.size() << " flags for "
+                                        << mixed.events.size() << " events");
+  NOCTUA_THROW_UNLESS(window >= 1 && window % 2 == 1,
+                      "SupportOracle: expected an odd window, got " << window);
+  NOCTUA_THROW_UNLESS(resolution.valid(), "SupportOracle: invalid sensor size");
+  const auto cell = [&](int x, int y, bool on) {
+    return (static_cast<std::size_t>(y) * static_cast<std::size_t>(resolution.width) +
+            static_cast<std::size_t>(x)) *
+               2 +
+           (on ? 1 : 0);
+  };
+  // The signal events' times per (pixel, polarity), in time order (the mix is sorted by time).
+  std::vector<std::size_t> begin(resolution.pixels() * 2 + 1, 0);
+  for (std::size_t i = 0; i < mixed.events.size(); ++i) {
+    const Event& e = mixed.events[i];
+    if (mixed.is_signal[i] != 0 && resolution.Contains(e)) ++begin[cell(e.x, e.y, e.on) + 1];
+  }
+  for (std::size_t c = 1; c < begin.size(); ++c) begin[c] += begin[c - 1];
+  std::vector<int64_t> times(begin.back());
+  {
+    std::vector<std::size_t> next(begin.begin(), begin.end() - 1);
+    for (std::size_t i = 0; i < mixed.events.size(); ++i) {
+      const Event& e = mixed.events[i];
+      if (mixed.is_signal[i] != 0 && resolution.Contains(e))
+        times[next[cell(e.x, e.y, e.on)]++] = e.t;
+    }
+  }
+  // Histograms of the support, per (same polarity, dt, label); supports above kMax share a bin.
+  constexpr int kMax = 255;
+  const std::size_t nd = dts_us.size();
+  std::vector<std::array<uint64_t, kMax + 1>> hist(2 * nd * 2);
+  const auto bin = [&](bool same, std::size_t d, bool signal) -> std::array<uint64_t, kMax + 1>& {
+    return hist[((same ? 1 : 0) * nd + d) * 2 + (signal ? 1 : 0)];
+  };
+  for (auto& h : hist) h.fill(0);
+  std::vector<int> any(nd);
+  std::vector<int> same(nd);
+  const int half = window / 2;
+  const int64_t reach = dts_us.back();
+  uint64_t n_signal = 0;
+  for (std::size_t i = 0; i < mixed.events.size(); ++i) {
+    const Event& e = mixed.events[i];
+    const bool signal = mixed.is_signal[i] != 0;
+    n_signal += signal ? 1 : 0;
+    std::fill(any.begin(), any.end(), 0);
+    std::fill(same.begin(), same.end(), 0);
+    if (resolution.Contains(e)) {
+      for (int y = std::max(0, e.y - half); y <= std::min(resolution.height - 1, e.y + half); ++y) {
+        for (int x = std::max(0, e.x - half); x <= std::min(resolution.width - 1, e.x + half);
+             ++x) {
+          for (const bool on : {false, true}) {
+            const std::size_t c = cell(x, y, on);
+            const auto first = times.begin() + static_cast<std::ptrdiff_t>(begin[c]);
+            const auto last = times.begin() + static_cast<std::ptrdiff_t>(begin[c + 1]);
+            // A signal event is in its own cell's list once: that entry is not its support.
+            bool self = signal && x == e.x && y == e.y && on == e.on;
+            for (auto it = std::lower_bound(first, last, e.t - reach);
+                 it != last && *it <= e.t + reach; ++it) {
+              const int64_t gap = std::abs(*it - e.t);
+              if (self && gap == 0) {
+                self = false;
+                continue;
+              }
+              const auto d = static_cast<std::size_t>(
+                  std::lower_bound(dts_us.begin(), dts_us.end(), gap) - dts_us.begin());
+              ++any[d];
+              if (on == e.on) ++same[d];
+            }
+          }
+        }
+      }
+    }
+    int any_sum = 0;
+    int same_sum = 0;
+    for (std::size_t d = 0; d < nd; ++d) {
+      any_sum += any[d];
+      same_sum += same[d];
+      ++bin(false, d, signal)[static_cast<std::size_t>(std::min(any_sum, kMax))];
+      ++bin(true, d, signal)[static_cast<std::size_t>(std::min(same_sum, kMax))];
+    }
+  }
+  const uint64_t n_noise = mixed.events.size() - n_signal;
+  FilterCurve best;
+  best.oracle = true;
+  best.filter_name = kSupportOracleName;
+  best.filter.window = window;
+  best.auc = -1.0;
+  for (const bool polarity : {false, true}) {
+    for (std::size_t d = 0; d < nd; ++d) {
+      const auto& hs = bin(polarity, d, true);
+      const auto& hn = bin(polarity, d, false);
+      std::vector<RocPoint> points;
+      uint64_t kept_signal = 0;
+      uint64_t kept_noise = 0;
+      for (int k = kMax; k >= 1; --k) {  // kept: support >= k
+        kept_signal += hs[static_cast<std::size_t>(k)];
+        kept_noise += hn[static_cast<std::size_t>(k)];
+        points.push_back(
+            {static_cast<double>(k),
+             n_noise == 0 ? 0.0 : static_cast<double>(kept_noise) / static_cast<double>(n_noise),
+             n_signal == 0 ? 0.0
+                           : static_cast<double>(kept_signal) / static_cast<double>(n_signal)});
+      }
+      const double auc = RocAuc(points);
+      if (auc > best.auc) {
+        best.auc = auc;
+        best.tpr_at_5pct_fpr = TprAtFpr(points, 0.05);
+        best.points = std::move(points);
+        best.oracle_dt_us = dts_us[d];
+        best.filter.dt_us = dts_us[d];
+        best.filter.polarity_aware = polarity;
+      }
+    }
+  }
+  best.signal_events = n_signal;
+  best.noise_events = n_noise;
+  return best;
 }
 
 std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
@@ -112,6 +239,14 @@ std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
         curve.tpr_at_5pct_fpr = TprAtFpr(curve.points, 0.05);
         curves.push_back(std::move(curve));
       }
+      if (options.support_oracle) {
+        FilterCurve bound = SupportOracle(mixed, res, options.dts_us);
+        bound.recording = name;
+        bound.rate_hz = rate;
+        bound.own_noise_events = own_noise;
+        bound.labelled = labelled;
+        curves.push_back(std::move(bound));
+      }
     }
   }
   return curves;
@@ -144,13 +279,16 @@ std::string FilterRocMarkdown(const std::vector<FilterCurve>& curves) {
       md << ", " << first.own_noise_events << " of them labelled noise in the file";
     }
     md << ")\n\n";
-    md << "| filter | ROC AUC | TPR at 5 % FPR | best dt (max TPR-FPR) |\n|---|---|---|---|\n";
+    md << "| filter | ROC AUC | TPR at 5 % FPR | best dt (filters: max TPR - FPR; oracle: max AUC) "
+          "|\n|---|---|---|---|\n";
     for (const FilterCurve* c : group) {
       const auto best = std::max_element(
           c->points.begin(), c->points.end(),
           [](const RocPoint& a, const RocPoint& b) { return a.tpr - a.fpr < b.tpr - b.fpr; });
       md << "| " << c->filter_name << " | " << Fixed(c->auc, 4) << " | "
-         << Fixed(c->tpr_at_5pct_fpr, 4) << " | " << Fixed(best->param / 1000.0, 1) << " ms |\n";
+         << Fixed(c->tpr_at_5pct_fpr, 4) << " | "
+         << Fixed((c->oracle ? static_cast<double>(c->oracle_dt_us) : best->param) / 1000.0, 1)
+         << " ms" << (c->oracle && c->filter.polarity_aware ? ", own polarity" : "") << " |\n";
     }
   }
   return md.str();

@@ -11,6 +11,12 @@
 /// its labels: its events labelled signal are the signal and its shot, leak and hot events count
 /// as noise beside the injected ones; if it has noise of its own it is also scored as it is (a
 /// curve of rate 0, nothing injected). So a simulated run gives the ROC against the truth.
+///
+/// Beside the filters, a support oracle bounds what a count of support can reach on the same
+/// input: it knows which events are signal, counts only signal events as support, looks before
+/// and after each event, and takes the best dt and count threshold. What it cannot separate is
+/// the input itself: signal events with no signal near them (a recording's own sensor noise
+/// among them) and injected events that land on the signal.
 
 #include <cstdint>
 #include <span>
@@ -32,6 +38,8 @@ struct FilterRocOptions {
   /// Filter families, each swept over dts_us: window, k and polarity as in the Params.
   std::vector<CorrelationFilter::Params> filters = DefaultFilters();
   uint64_t seed = 1;
+  /// Whether each (recording, rate) also gets the support oracle's curve (SupportOracle).
+  bool support_oracle = true;
 
   static std::vector<CorrelationFilter::Params> DefaultFilters();
 };
@@ -48,7 +56,23 @@ struct FilterCurve {
   uint64_t noise_events = 0;      ///< Injected and, for a labelled recording, its own.
   uint64_t own_noise_events = 0;  ///< The labelled recording's shot, leak and hot events.
   bool labelled = false;          ///< Whether the recording's labels set signal and noise.
+  /// The support oracle's curve: its points are swept over the support threshold (param) at
+  /// oracle_dt_us, not over dt; filter.window and filter.polarity_aware say what it counted.
+  bool oracle = false;
+  int64_t oracle_dt_us = 0;
 };
+
+/// The name of the support oracle's curves in the tables.
+inline constexpr const char* kSupportOracleName = "oracle: 9x9 signal support";
+
+/// The support oracle on a labelled mix: each event is scored by the number of signal events
+/// (itself excepted) in the window x window pixels centred on it within dt before or after it,
+/// counting either polarity or only its own; its ROC is swept over the score's threshold, and
+/// the curve kept is the (dt, polarity) of largest AUC, dt taken from dts_us (increasing). Real
+/// filters see less (no labels, no future), so their AUC is expected below it. Throws
+/// noctua::Error for an empty or unsorted dts_us, or flags that do not match the events.
+FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resolution,
+                          std::span<const int64_t> dts_us, int window = 9);
 
 /// Shot noise at rate_hz per pixel injected into a recording (synth::InjectShotNoise), each
 /// recorded event marked signal as recorded_signal says (one flag per recorded event, 1 for

@@ -22,8 +22,10 @@ nlohmann::json CurvesJson(const std::vector<eval::FilterCurve>& curves) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& c : curves) {
     nlohmann::json points = nlohmann::json::array();
+    // A filter's points are swept over dt, the oracle's over the least support kept.
     for (const auto& p : c.points)
-      points.push_back({{"dt_us", p.param}, {"fpr", p.fpr}, {"tpr", p.tpr}});
+      points.push_back(
+          {{c.oracle ? "min_support" : "dt_us", p.param}, {"fpr", p.fpr}, {"tpr", p.tpr}});
     out.push_back({{"recording", c.recording},
                    {"noise_hz_per_pixel", c.rate_hz},
                    {"filter", c.filter_name},
@@ -36,6 +38,8 @@ nlohmann::json CurvesJson(const std::vector<eval::FilterCurve>& curves) {
                    {"noise_events", c.noise_events},
                    {"labelled", c.labelled},
                    {"own_noise_events", c.own_noise_events},
+                   {"oracle", c.oracle},
+                   {"oracle_dt_us", c.oracle_dt_us},
                    {"points", points}});
   }
   return out;
@@ -45,7 +49,7 @@ void PlotRoc(const std::filesystem::path& png, const std::vector<eval::FilterCur
              const std::string& recording) {
   std::vector<PlotSpec> specs;
   std::vector<std::vector<Series>> panels;
-  const int colors[] = {0xD62728, 0x1F77B4, 0x2CA02C, 0x9467BD, 0xFF7F0E};
+  const int colors[] = {0xD62728, 0x1F77B4, 0x2CA02C, 0x9467BD, 0x7F7F7F};  // the oracle grey
   // One panel per noise rate of the recording, in increasing order (0: as recorded).
   std::vector<double> rates;
   for (const auto& c : curves) {
@@ -62,12 +66,13 @@ void PlotRoc(const std::filesystem::path& png, const std::vector<eval::FilterCur
     spec.y_label = "TPR (signal kept)";
     std::vector<Series> series;
     int ci = 0;
-    for (const char* name : {"knn9 k=2", "knn9 k=4 pol", "stcf k=2", "baf"}) {
+    for (const char* name :
+         {"knn9 k=2", "knn9 k=4 pol", "stcf k=2", "baf", eval::kSupportOracleName}) {
       for (const auto& c : curves) {
         if (c.recording != recording || c.rate_hz != rate || c.filter_name != name) continue;
         Series s;
         char label[64];
-        std::snprintf(label, sizeof label, "%s AUC %.3f", name, c.auc);
+        std::snprintf(label, sizeof label, "%s AUC %.3f", c.oracle ? "oracle" : name, c.auc);
         s.label = label;
         s.color_bgr = colors[ci % 5];
         for (const auto& p : c.points) {
@@ -129,9 +134,17 @@ void AddFilterEval(CLI::App& parent) {
                          "scored as recorded, with nothing injected. The means over recordings "
                          "take the labelled and unlabelled ones together."
                        : ".";
-    md += " Each filter is swept over dt = 0.1 ms .. 1 s.\n\n## Mean over recordings\n\n" +
-          eval::FilterRocSummaryMarkdown(curves) + "\n## Per recording\n" +
-          eval::FilterRocMarkdown(curves);
+    md += " Each filter is swept over dt = 0.1 ms .. 1 s.";
+    if (options.support_oracle) {
+      md += std::string(" The row `") + eval::kSupportOracleName +
+            "` is a bound, not a filter: each event scored by the number of signal events (itself "
+            "excepted) within 9x9 pixels and dt before or after it, either polarity or its own, "
+            "at the dt and polarity of largest AUC. It knows the labels and the future, which no "
+            "filter does; what it still misses are signal events with no signal near them and "
+            "injected events that land on the signal.";
+    }
+    md += "\n\n## Mean over recordings\n\n" + eval::FilterRocSummaryMarkdown(curves) +
+          "\n## Per recording\n" + eval::FilterRocMarkdown(curves);
     // The table, the curves and the plot are moved into place together, once all are written.
     StagedOutputs staged(opts->out);
     WriteFileAtomic(staged.Path("filter_roc.md"), md);
