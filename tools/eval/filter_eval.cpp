@@ -49,7 +49,7 @@ FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resoluti
                           std::span<const int64_t> dts_us, int window) {
   NOCTUA_THROW_UNLESS(
       !dts_us.empty() && std::is_sorted(dts_us.begin(), dts_us.end()) && dts_us.front() >= 0,
-      "SupportOracle: expected increasing dt values >= 0, got " << dts_us.size());
+      "SupportOracle: expected increasing dt values >= 0 (" << dts_us.size() << " given)");
   NOCTUA_THROW_UNLESS(mixed.is_signal.size() == mixed.events.size(),
                       "SupportOracle: " << mixed.is_signal.size() << " flags for "
                                         << mixed.events.size() << " events");
@@ -62,7 +62,7 @@ FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resoluti
                2 +
            (on ? 1 : 0);
   };
-  // The signal events' times per (pixel, polarity), in time order (the mix is sorted by time).
+  // The signal events' times per (pixel, polarity).
   std::vector<std::size_t> begin(resolution.pixels() * 2 + 1, 0);
   for (std::size_t i = 0; i < mixed.events.size(); ++i) {
     const Event& e = mixed.events[i];
@@ -77,6 +77,11 @@ FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resoluti
       if (mixed.is_signal[i] != 0 && resolution.Contains(e))
         times[next[cell(e.x, e.y, e.on)]++] = e.t;
     }
+  }
+  // Already in order for a mix sorted by time; sorted anyway, as the searches below need it.
+  for (std::size_t c = 0; c + 1 < begin.size(); ++c) {
+    std::sort(times.begin() + static_cast<std::ptrdiff_t>(begin[c]),
+              times.begin() + static_cast<std::ptrdiff_t>(begin[c + 1]));
   }
   // Histograms of the support, per (same polarity, dt, label); supports above kMax share a bin.
   constexpr int kMax = 255;
