@@ -186,7 +186,7 @@ TEST(SupportOracleTest, LoneSignalEventsCapTheBoundAtOneMinusHalfTheirShare) {
   EXPECT_EQ(c.noise_events, 40u);
   EXPECT_NEAR(c.auc, 0.75, 1e-12);
   EXPECT_NEAR(c.tpr_at_5pct_fpr, 0.5 + 0.05 * 0.5, 1e-12);
-  EXPECT_EQ(c.oracle_dt_us, 100);  // the first dt of the best AUC
+  EXPECT_EQ(c.filter.dt_us, 100);  // the first dt of the best AUC
 }
 
 // The oracle counts only signal as support and looks both ways in time: a noise event next to a
@@ -204,8 +204,33 @@ TEST(SupportOracleTest, CountsOnlySignalAndLooksAhead) {
   const std::vector<int64_t> dts = {100, 500};
   const FilterCurve c = SupportOracle(Mix(events), kRes, dts);
   EXPECT_DOUBLE_EQ(c.auc, 1.0);
-  EXPECT_EQ(c.oracle_dt_us, 500);         // at 100 us the pair is too far apart
+  EXPECT_EQ(c.filter.dt_us, 500);         // at 100 us the pair is too far apart
   EXPECT_FALSE(c.filter.polarity_aware);  // the pair has both polarities
+}
+
+// Same-polarity pairs exactly dt = 100 us apart (support at exactly dt counts), and noise next
+// to lone signal events of the other polarity: counting either polarity supports the noise,
+// counting its own does not. Own polarity: the pairs kept, lone events and noise not, AUC
+// 2/3 + (1/3) / 2. The same from the events in reverse order (the oracle sorts its lists).
+TEST(SupportOracleTest, SupportAtExactlyDtCountsAndItsOwnPolarityCanWin) {
+  std::vector<std::pair<Event, uint8_t>> events;
+  for (int i = 0; i < 30; ++i) {
+    const int64_t t = 100'000 * i;
+    events.push_back({{t, 10, 10, true}, 1});
+    events.push_back({{t + 100, 11, 10, true}, 1});
+    events.push_back({{t + 40'000, 30, 30, true}, 0});   // noise
+    events.push_back({{t + 40'050, 31, 30, false}, 1});  // lone signal, other polarity
+  }
+  const std::vector<int64_t> dts = {100, 1'000};
+  const synth::LabeledEvents mix = Mix(events);
+  const FilterCurve c = SupportOracle(mix, kRes, dts);
+  EXPECT_TRUE(c.filter.polarity_aware);
+  EXPECT_EQ(c.filter.dt_us, 100);
+  EXPECT_NEAR(c.auc, 2.0 / 3.0 + 1.0 / 6.0, 1e-12);
+  synth::LabeledEvents reversed;
+  reversed.events.assign(mix.events.rbegin(), mix.events.rend());
+  reversed.is_signal.assign(mix.is_signal.rbegin(), mix.is_signal.rend());
+  EXPECT_DOUBLE_EQ(SupportOracle(reversed, kRes, dts).auc, c.auc);
 }
 
 TEST(SupportOracleTest, BoundsTheFiltersOnInjectedNoise) {

@@ -46,15 +46,13 @@ synth::LabeledEvents InjectIntoLabelled(std::span<const Event> recorded,
 }
 
 FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resolution,
-                          std::span<const int64_t> dts_us, int window) {
+                          std::span<const int64_t> dts_us) {
   NOCTUA_THROW_UNLESS(
       !dts_us.empty() && std::is_sorted(dts_us.begin(), dts_us.end()) && dts_us.front() >= 0,
       "SupportOracle: expected increasing dt values >= 0 (" << dts_us.size() << " given)");
   NOCTUA_THROW_UNLESS(mixed.is_signal.size() == mixed.events.size(),
                       "SupportOracle: " << mixed.is_signal.size() << " flags for "
                                         << mixed.events.size() << " events");
-  NOCTUA_THROW_UNLESS(window >= 1 && window % 2 == 1,
-                      "SupportOracle: expected an odd window, got " << window);
   NOCTUA_THROW_UNLESS(resolution.valid(), "SupportOracle: invalid sensor size");
   const auto cell = [&](int x, int y, bool on) {
     return (static_cast<std::size_t>(y) * static_cast<std::size_t>(resolution.width) +
@@ -93,7 +91,8 @@ FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resoluti
   for (auto& h : hist) h.fill(0);
   std::vector<int> any(nd);
   std::vector<int> same(nd);
-  const int half = window / 2;
+  constexpr int kWindow = 9;
+  constexpr int half = kWindow / 2;
   const int64_t reach = dts_us.back();
   uint64_t n_signal = 0;
   for (std::size_t i = 0; i < mixed.events.size(); ++i) {
@@ -141,7 +140,7 @@ FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resoluti
   FilterCurve best;
   best.oracle = true;
   best.filter_name = kSupportOracleName;
-  best.filter.window = window;
+  best.filter.window = kWindow;
   best.auc = -1.0;
   for (const bool polarity : {false, true}) {
     for (std::size_t d = 0; d < nd; ++d) {
@@ -164,7 +163,6 @@ FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resoluti
         best.auc = auc;
         best.tpr_at_5pct_fpr = TprAtFpr(points, 0.05);
         best.points = std::move(points);
-        best.oracle_dt_us = dts_us[d];
         best.filter.dt_us = dts_us[d];
         best.filter.polarity_aware = polarity;
       }
@@ -292,7 +290,7 @@ std::string FilterRocMarkdown(const std::vector<FilterCurve>& curves) {
           [](const RocPoint& a, const RocPoint& b) { return a.tpr - a.fpr < b.tpr - b.fpr; });
       md << "| " << c->filter_name << " | " << Fixed(c->auc, 4) << " | "
          << Fixed(c->tpr_at_5pct_fpr, 4) << " | "
-         << Fixed((c->oracle ? static_cast<double>(c->oracle_dt_us) : best->param) / 1000.0, 1)
+         << Fixed((c->oracle ? static_cast<double>(c->filter.dt_us) : best->param) / 1000.0, 1)
          << " ms" << (c->oracle && c->filter.polarity_aware ? ", own polarity" : "") << " |\n";
     }
   }

@@ -12,11 +12,13 @@
 /// as noise beside the injected ones; if it has noise of its own it is also scored as it is (a
 /// curve of rate 0, nothing injected). So a simulated run gives the ROC against the truth.
 ///
-/// Beside the filters, a support oracle bounds what a count of support can reach on the same
-/// input: it knows which events are signal, counts only signal events as support, looks before
-/// and after each event, and takes the best dt and count threshold. What it cannot separate is
-/// the input itself: signal events with no signal near them (a recording's own sensor noise
-/// among them) and injected events that land on the signal.
+/// Beside the filters, a support oracle is a reference ceiling for a 9x9 count of support on the
+/// same input: it knows which events are signal, counts only signal events as support, looks
+/// before and after each event, and takes the best dt and count threshold. What it cannot
+/// separate is the input as such a count sees it: signal events with no signal near them (a
+/// recording's own sensor noise among them) and injected events that land on the signal. It is
+/// an empirical ceiling, not a proof: a filter counts distinct pixels before the event only, a
+/// different statistic, and a score other than a count is not covered.
 
 #include <cstdint>
 #include <span>
@@ -57,22 +59,22 @@ struct FilterCurve {
   uint64_t own_noise_events = 0;  ///< The labelled recording's shot, leak and hot events.
   bool labelled = false;          ///< Whether the recording's labels set signal and noise.
   /// The support oracle's curve: its points are swept over the support threshold (param) at
-  /// oracle_dt_us, not over dt; filter.window and filter.polarity_aware say what it counted.
+  /// filter.dt_us, not over dt; filter.polarity_aware says whether it counted its own polarity
+  /// only.
   bool oracle = false;
-  int64_t oracle_dt_us = 0;
 };
 
 /// The name of the support oracle's curves in the tables.
 inline constexpr const char* kSupportOracleName = "oracle: 9x9 signal support";
 
 /// The support oracle on a labelled mix: each event is scored by the number of signal events
-/// (itself excepted) in the window x window pixels centred on it within dt before or after it,
-/// counting either polarity or only its own; its ROC is swept over the score's threshold, and
-/// the curve kept is the (dt, polarity) of largest AUC, dt taken from dts_us (increasing). Real
-/// filters see less (no labels, no future), so their AUC is expected below it. Throws
-/// noctua::Error for an empty or unsorted dts_us, or flags that do not match the events.
+/// (itself excepted) in the 9x9 pixels centred on it within dt before or after it, counting
+/// either polarity or only its own; its ROC is swept over the score's threshold, and the curve
+/// kept is the (dt, polarity) of largest AUC, dt taken from dts_us (increasing). Filters see
+/// less (no labels, no future), so their AUC is expected below it. Throws noctua::Error for an
+/// empty or unsorted dts_us, or flags that do not match the events.
 FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resolution,
-                          std::span<const int64_t> dts_us, int window = 9);
+                          std::span<const int64_t> dts_us);
 
 /// Shot noise at rate_hz per pixel injected into a recording (synth::InjectShotNoise), each
 /// recorded event marked signal as recorded_signal says (one flag per recorded event, 1 for

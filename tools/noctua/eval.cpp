@@ -39,7 +39,7 @@ nlohmann::json CurvesJson(const std::vector<eval::FilterCurve>& curves) {
                    {"labelled", c.labelled},
                    {"own_noise_events", c.own_noise_events},
                    {"oracle", c.oracle},
-                   {"oracle_dt_us", c.oracle_dt_us},
+                   {"oracle_dt_us", c.oracle ? c.filter.dt_us : int64_t{0}},
                    {"points", points}});
   }
   return out;
@@ -137,7 +137,8 @@ void AddFilterEval(CLI::App& parent) {
     md += " Each filter is swept over dt = 0.1 ms .. 1 s.";
     if (options.support_oracle) {
       md += std::string(" The row `") + eval::kSupportOracleName +
-            "` is a bound, not a filter: each event scored by the number of signal events (itself "
+            "` is not a filter but an oracle reference: each event scored by the number of signal "
+            "events (itself "
             "excepted) within 9x9 pixels and dt before or after it, either polarity or its own, "
             "at the dt and polarity of largest AUC. It knows the labels and the future, which no "
             "filter does; what it still misses are signal events with no signal near them and "
