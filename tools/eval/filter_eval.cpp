@@ -19,6 +19,16 @@ namespace {
 /// /events/source of a signal event (sim::EventSource::kSignal, which this library does not
 /// link).
 constexpr uint8_t kSignalSource = 0;
+
+/// The operating point at which kept_noise of n_noise noise events and kept_signal of n_signal
+/// signal events are kept (a rate of 0 where there are none).
+RocPoint Point(double param, uint64_t kept_noise, uint64_t n_noise, uint64_t kept_signal,
+               uint64_t n_signal) {
+  const auto rate = [](uint64_t kept, uint64_t n) {
+    return n == 0 ? 0.0 : static_cast<double>(kept) / static_cast<double>(n);
+  };
+  return {param, rate(kept_noise, n_noise), rate(kept_signal, n_signal)};
+}
 }  // namespace
 
 std::vector<CorrelationFilter::Params> FilterRocOptions::DefaultFilters() {
@@ -152,11 +162,7 @@ FilterCurve SupportOracle(const synth::LabeledEvents& mixed, Resolution resoluti
       for (int k = kMax; k >= 1; --k) {  // kept: support >= k
         kept_signal += hs[static_cast<std::size_t>(k)];
         kept_noise += hn[static_cast<std::size_t>(k)];
-        points.push_back(
-            {static_cast<double>(k),
-             n_noise == 0 ? 0.0 : static_cast<double>(kept_noise) / static_cast<double>(n_noise),
-             n_signal == 0 ? 0.0
-                           : static_cast<double>(kept_signal) / static_cast<double>(n_signal)});
+        points.push_back(Point(static_cast<double>(k), kept_noise, n_noise, kept_signal, n_signal));
       }
       const double auc = RocAuc(points);
       if (auc > best.auc) {
@@ -231,10 +237,7 @@ std::vector<FilterCurve> RunFilterRoc(const FilterRocOptions& options) {
             }
           }
           curve.points.push_back(
-              {static_cast<double>(dt),
-               n_noise == 0 ? 0.0 : static_cast<double>(kept_noise) / static_cast<double>(n_noise),
-               n_signal == 0 ? 0.0
-                             : static_cast<double>(kept_signal) / static_cast<double>(n_signal)});
+              Point(static_cast<double>(dt), kept_noise, n_noise, kept_signal, n_signal));
           curve.filter = params;
           curve.filter_name = filter.Name();
         }
